@@ -1,0 +1,3 @@
+//! The `stcs` command-line tool.
+
+fn main() {}

@@ -1,0 +1,1 @@
+//! Placeholder (mountain_car).

@@ -1,0 +1,121 @@
+//! The environment interface the engine runs against.
+//!
+//! An [`Environment`] owns its true state; it hands the engine *observations*
+//! (possibly noisy) in its own units, and the bounds to scale them into
+//! `[0, 1]` for the networks and the computed prediction. Actions are
+//! integers `0..n_actions()`; the environment decides which output bits
+//! advocate which action through [`Environment::decode`].
+
+use crate::net::Activation;
+use rand::Rng;
+use serde::{Deserialize, Serialize};
+use std::fmt::Debug;
+
+/// What one agent step produced.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Outcome {
+    /// Immediate external reward.
+    pub reward: f64,
+    /// The goal was reached: the trial ends.
+    pub done: bool,
+    /// The environment forces the current action set to be dropped and a new
+    /// match set to be formed at the next step (the robot's bumpers).
+    pub forced_drop: bool,
+}
+
+/// An environment's estimate of optimal behaviour, for `stcs optimal` and the
+/// "reached the optimum" metric.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Optimum {
+    /// Average optimal agent steps per trial over the start distribution.
+    pub agent_steps: f64,
+    /// Average optimal macro steps per trial for the given `t_drop`.
+    pub macro_steps: f64,
+    /// Optimal macro steps from the static start, if the environment has one.
+    pub static_macro_steps: Option<f64>,
+    /// Optimal agent steps from the static start, if the environment has one.
+    pub static_agent_steps: Option<f64>,
+    /// How the figures were obtained and how accurate they are.
+    pub method: String,
+}
+
+/// A task the classifier system learns. Implementations are cheap to clone;
+/// every repeat of an experiment owns one.
+pub trait Environment: Clone + Debug + Send + Sync + 'static {
+    /// Number of observed state variables (network inputs).
+    fn state_dim(&self) -> usize;
+
+    /// Number of actions; actions are `0..n_actions()`.
+    fn n_actions(&self) -> usize;
+
+    /// `(low, high)` of each observed variable, used to scale it into `[0, 1]`
+    /// (values outside are clamped). Length `state_dim()`.
+    fn bounds(&self) -> &[(f64, f64)];
+
+    /// Names of the observed variables (CSV headers), length `state_dim()`.
+    fn state_names(&self) -> &[&'static str];
+
+    /// Start a trial from a random start; write the first observation to `obs`.
+    fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R, obs: &mut [f64]);
+
+    /// Start a trial from the fixed stability start, if the environment has
+    /// one, writing the first observation; `false` if it has none.
+    fn reset_static<R: Rng + ?Sized>(&mut self, _rng: &mut R, _obs: &mut [f64]) -> bool {
+        false
+    }
+
+    /// Carry out `action`, write the next observation to `obs`.
+    fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R, obs: &mut [f64]) -> Outcome;
+
+    /// The action advocated by a network's output bits, or `None` if those
+    /// bits advocate nothing.
+    fn decode(&self, activation: Activation) -> Option<usize>;
+
+    /// The true (noise-free) state, for paths and traces.
+    fn true_state(&self) -> Vec<f64>;
+
+    /// Names of the true state variables, same length as [`true_state`](Environment::true_state).
+    fn true_state_names(&self) -> &[&'static str];
+
+    /// The largest external reward, used to scale `eps0` (1% of it by default).
+    fn max_reward(&self) -> f64;
+
+    /// Scaled states used to compare two networks' generality in GA
+    /// subsumption; each of length `state_dim()`, in `[0, 1]`. The default is
+    /// a regular grid for up to 2 dimensions and a fixed-seed random sample
+    /// otherwise.
+    fn generality_probes(&self) -> Vec<Vec<f64>> {
+        default_probes(self.state_dim())
+    }
+
+    /// Estimated optimal agent and macro steps for `t_drop`, if known.
+    fn optimum(&self, _t_drop: usize) -> Option<Optimum> {
+        None
+    }
+}
+
+/// The default subsumption probe set: an 11-point-per-axis grid for 1 or 2
+/// dimensions, 256 fixed-seed uniform points for more.
+pub fn default_probes(dim: usize) -> Vec<Vec<f64>> {
+    match dim {
+        0 => vec![Vec::new()],
+        1 => (0..=10).map(|i| vec![i as f64 / 10.0]).collect(),
+        2 => (0..=10)
+            .flat_map(|i| (0..=10).map(move |j| vec![i as f64 / 10.0, j as f64 / 10.0]))
+            .collect(),
+        _ => {
+            let mut rng = crate::rng::rng_from_seed(crate::rng::derive_seed(dim as u64, 0x5u64));
+            (0..256)
+                .map(|_| (0..dim).map(|_| rng.gen::<f64>()).collect())
+                .collect()
+        }
+    }
+}
+
+/// Scale a raw observation into `[0, 1]` by `bounds`, clamping, into `out`.
+#[inline]
+pub fn scale_into(obs: &[f64], bounds: &[(f64, f64)], out: &mut [f64]) {
+    for ((o, &(lo, hi)), s) in obs.iter().zip(bounds).zip(out.iter_mut()) {
+        *s = ((o - lo) / (hi - lo)).clamp(0.0, 1.0);
+    }
+}

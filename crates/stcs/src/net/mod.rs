@@ -1,0 +1,185 @@
+//! Classifier networks: the condition *and* the action of a classifier.
+//!
+//! A network has one input neuron per state variable (inputs already scaled
+//! to `[0, 1]`), a variable-length hidden layer and exactly three output
+//! neurons. Outputs 1 and 2 are the action bits an environment decodes;
+//! output 3 is "don't match". Two kinds implement [`Network`]:
+//! [`Spiking`] (discrete-time leaky integrate-and-fire, with membrane state
+//! that persists between activations) and [`Mlp`] (a stateless sigmoid
+//! feed-forward network, the paper's baseline).
+//!
+//! This module knows nothing of classifier systems.
+
+mod genome;
+mod mlp;
+mod spiking;
+
+pub use genome::{Genome, NeuronKind};
+pub use mlp::Mlp;
+pub use spiking::Spiking;
+
+use rand::Rng;
+use serde::{de::DeserializeOwned, Deserialize, Serialize};
+use std::fmt::Debug;
+
+/// The three output bits of one activation (one agent step).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Activation {
+    /// First action output is high.
+    pub out1: bool,
+    /// Second action output is high.
+    pub out2: bool,
+    /// The "don't match" output is high: the classifier does not match.
+    pub dont_match: bool,
+}
+
+impl Activation {
+    /// Whether the classifier matches (its don't-match output is low).
+    pub fn matches(&self) -> bool {
+        !self.dont_match
+    }
+}
+
+/// Structural statistics of a network, as the paper's figures report them.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct NetworkStats {
+    /// Hidden neurons.
+    pub hidden: usize,
+    /// Hidden neurons with at least one incoming and one outgoing connection.
+    pub connected_hidden: usize,
+    /// Enabled connections.
+    pub connections: usize,
+    /// Connection sites (enabled or not).
+    pub sites: usize,
+}
+
+impl NetworkStats {
+    /// Enabled connections as a fraction of sites (`0` for no sites).
+    pub fn connectivity(&self) -> f64 {
+        if self.sites == 0 {
+            0.0
+        } else {
+            self.connections as f64 / self.sites as f64
+        }
+    }
+}
+
+/// The four self-adaptive mutation rates a genome carries.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Rates {
+    /// `mu`: probability per connection of a weight perturbation.
+    pub mu: f64,
+    /// `tau`: probability per site of toggling a connection.
+    pub tau: f64,
+    /// `psi`: probability of one neuron addition/removal event.
+    pub psi: f64,
+    /// `omega`: given an event, probability that it adds (else removes).
+    pub omega: f64,
+}
+
+/// How a new random network is built.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct InitSpec {
+    /// Hidden neurons of a new network (paper: 1; robot task: 6).
+    pub hidden: usize,
+    /// Probability that each connection site is connected (paper: 1.0; robot: 0.5).
+    pub connection_prob: f64,
+}
+
+impl Default for InitSpec {
+    fn default() -> Self {
+        Self {
+            hidden: 1,
+            connection_prob: 1.0,
+        }
+    }
+}
+
+/// Every constant of the networks and of their mutation, with the paper's
+/// values as defaults (section "Spiking Classifiers" and
+/// "Neuro-evolutionary Algorithm").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetParams {
+    /// LIF excitation constant `a` (paper: 0.3).
+    pub lif_a: f64,
+    /// LIF leak constant `b` (paper: 0.05).
+    pub lif_b: f64,
+    /// LIF reset potential `c` (paper: 0.0).
+    pub lif_c: f64,
+    /// LIF firing threshold `m_theta` (paper: 1.0).
+    pub lif_threshold: f64,
+    /// Network steps per activation (paper: 5).
+    pub network_steps: usize,
+    /// Spikes out of `network_steps` for an output to be high (paper: 3).
+    pub high_spikes: usize,
+    /// MLP: an output is high when its activation exceeds this (paper: 0.5).
+    pub mlp_high: f64,
+    /// Maximum size of a weight perturbation, uniform in `[-d, d]` (paper: 0.1).
+    pub weight_perturbation: f64,
+    /// Lower clamp of the self-adaptive rates (DESIGN.md: 1e-4).
+    pub rate_min: f64,
+    /// Upper clamp of the self-adaptive rates (1.0).
+    pub rate_max: f64,
+    /// Probability that each site of a newly added hidden neuron is connected (paper: 0.5).
+    pub new_neuron_connection_prob: f64,
+}
+
+impl Default for NetParams {
+    fn default() -> Self {
+        Self {
+            lif_a: 0.3,
+            lif_b: 0.05,
+            lif_c: 0.0,
+            lif_threshold: 1.0,
+            network_steps: 5,
+            high_spikes: 3,
+            mlp_high: 0.5,
+            weight_perturbation: 0.1,
+            rate_min: 1e-4,
+            rate_max: 1.0,
+            new_neuron_connection_prob: 0.5,
+        }
+    }
+}
+
+/// A classifier network. The engine is generic over it (static dispatch).
+///
+/// Implementations allocate nothing in [`activate`](Network::activate).
+pub trait Network: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 'static {
+    /// A short name of the kind, as used in configs (`"spiking"`, `"mlp"`).
+    const KIND: &'static str;
+
+    /// A new random network for `n_in` inputs, built as `init` says, with
+    /// rates uniform in `[0, 1]` and its dynamic state reset.
+    fn random<R: Rng + ?Sized>(
+        n_in: usize,
+        init: &InitSpec,
+        params: &NetParams,
+        rng: &mut R,
+    ) -> Self;
+
+    /// Clear the dynamic state (membrane potentials); a no-op for stateless kinds.
+    fn reset(&mut self);
+
+    /// Process one input (one agent step) and return the three output bits.
+    /// `input.len()` must equal the network's input count; values are in `[0, 1]`.
+    fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation;
+
+    /// Self-adapt the rates, then mutate in the paper's order: weights (`mu`),
+    /// one neuron add/remove event (`psi`, `omega`), connection toggles (`tau`).
+    fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R);
+
+    /// Structural statistics.
+    fn stats(&self) -> NetworkStats;
+
+    /// The self-adaptive rates.
+    fn rates(&self) -> Rates;
+
+    /// Whether two networks have the same genome (structure, weights, types,
+    /// rates), ignoring dynamic state. Used for macroclassifier identity.
+    fn same_genome(&self, other: &Self) -> bool;
+
+    /// Number of inputs.
+    fn n_inputs(&self) -> usize;
+}

@@ -23,6 +23,11 @@ pub struct Outcome {
     pub forced_drop: bool,
 }
 
+/// A true state that an environment cannot take, with the reason.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("invalid state: {0}")]
+pub struct StateError(pub String);
+
 /// An environment's estimate of optimal behaviour, for `stcs optimal` and the
 /// "reached the optimum" metric.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -76,6 +81,10 @@ pub trait Environment: Clone + Debug + Send + Sync + 'static {
 
     /// Names of the true state variables, same length as [`true_state`](Environment::true_state).
     fn true_state_names(&self) -> &[&'static str];
+
+    /// Put the environment in a given true state (for traces and tests),
+    /// writing the matching observation to `obs` without noise.
+    fn set_true_state(&mut self, state: &[f64], obs: &mut [f64]) -> Result<(), StateError>;
 
     /// The largest external reward, used to scale `eps0` (1% of it by default).
     fn max_reward(&self) -> f64;

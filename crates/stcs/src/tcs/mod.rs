@@ -1,1 +1,646 @@
-//! (filled in by the tcs work)
+//! The TCS trial loop: match-set formation, the prediction array, action
+//! selection, the drop-decision cycle and the temporal reward.
+//!
+//! One trial is a chain of macro steps. A macro step forms [M] from the
+//! current state (every classifier processes it, advancing its own membrane
+//! state), picks a system action, forms [A] and lets [A] control the agent in
+//! the drop-decision cycle until it is dropped, `t_drop` agent steps pass, or
+//! the goal is reached. The set that was dropped becomes [A]-1 and is updated
+//! at the next [M] formation with `P = exp(-rho t_i) maxP`; at the goal [A] is
+//! updated with `P = exp(-phi t_t) r`.
+
+use crate::env::{scale_into, Environment};
+use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
+use crate::lcs::ga;
+use crate::lcs::{CheckedParams, GaClock, Population, RewardTime};
+use crate::net::Network;
+use crate::rng::{rng_from_seed, StcsRng};
+use rand::Rng;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// The kind of trial.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum TrialMode {
+    /// Learns: payoff-proportional action selection, updates, GA, covering.
+    Explore,
+    /// Measures: greedy action selection; updates only with `learn_in_exploit`.
+    Exploit,
+    /// Exploit from the environment's fixed start; never changes the population.
+    Static,
+}
+
+/// Why action sets were dropped during a trial.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct DropCounts {
+    /// No member of [A] matched the new state.
+    pub no_match: usize,
+    /// [A] controlled the agent for `t_drop` agent steps.
+    pub t_drop: usize,
+    /// Some members matched and the roulette picked a non-matching one.
+    pub partial_match: usize,
+    /// The environment forced a drop (a bump).
+    pub forced: usize,
+}
+
+/// One point of a recorded path: the true state after an agent step (or at
+/// the start, with `action` `None`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PathPoint {
+    /// The environment's true state.
+    pub state: Vec<f64>,
+    /// The action that led here (`None` for the start).
+    pub action: Option<usize>,
+    /// The action was chosen at a new match-set formation.
+    pub new_match_set: bool,
+    /// The environment forced a drop at this step.
+    pub forced_drop: bool,
+}
+
+/// What one trial did.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TrialReport {
+    /// Match-set formations (the paper's "steps").
+    pub macro_steps: usize,
+    /// Agent steps (actions carried out).
+    pub agent_steps: usize,
+    /// Whether the goal was reached before the macro-step limit.
+    pub reached_goal: bool,
+    /// Times the action of a persisting [A] changed (in-[A] action switches).
+    pub action_switches: usize,
+    /// Drops by cause.
+    pub drops: DropCounts,
+    /// The path, when asked for.
+    pub path: Option<Vec<PathPoint>>,
+}
+
+/// An engine failure.
+#[derive(Debug, thiserror::Error)]
+pub enum TcsError {
+    /// Covering found no random network that matches and advocates the action.
+    #[error(
+        "covering gave up: no random network matched and advocated action {action} \
+         in {attempts} attempts (raise covering_attempts or change init)"
+    )]
+    Covering {
+        /// The missing action.
+        action: usize,
+        /// Attempts made.
+        attempts: usize,
+    },
+    /// A static trial was asked for but the environment has no static start.
+    #[error("this environment has no static start for stability trials")]
+    NoStaticStart,
+}
+
+/// Everything needed to resume an engine bit-exactly.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(bound = "N: Network")]
+pub struct TcsState<N> {
+    /// The population.
+    pub population: Population<N>,
+    /// The generator's state.
+    pub rng: StcsRng,
+    /// The GA clock (action-set formations or agent steps in learning trials).
+    pub time: f64,
+}
+
+/// Reusable buffers: the per-step loop allocates nothing once they are sized.
+#[derive(Clone, Debug, Default)]
+struct Scratch {
+    obs: Vec<f64>,
+    s: Vec<f64>,
+    s_a: Vec<f64>,
+    s_prev: Vec<f64>,
+    m: Vec<usize>,
+    a: Vec<usize>,
+    prev: Vec<usize>,
+    keep: Vec<usize>,
+    pa: Vec<(f64, f64)>,
+}
+
+/// The Spiking TCS engine over a network kind `N` and an environment `E`.
+#[derive(Debug)]
+pub struct Tcs<N: Network, E: Environment> {
+    params: CheckedParams,
+    env: E,
+    pop: Population<N>,
+    rng: StcsRng,
+    time: f64,
+    probes: Vec<Vec<f64>>,
+    scratch: Scratch,
+    /// Every update made: (set, target), for the branch tests.
+    #[cfg(test)]
+    updates: Vec<(Vec<usize>, f64)>,
+}
+
+impl<N: Network, E: Environment> Tcs<N, E> {
+    /// A new engine with an empty population, seeded with `seed`.
+    pub fn new(params: CheckedParams, env: E, seed: u64) -> Self {
+        let state = TcsState {
+            population: Population::new(),
+            rng: rng_from_seed(seed),
+            time: 0.0,
+        };
+        Self::from_state(params, env, state)
+    }
+
+    /// An engine resumed from a saved state.
+    pub fn from_state(params: CheckedParams, env: E, state: TcsState<N>) -> Self {
+        let d = env.state_dim();
+        let probes = env.generality_probes();
+        let scratch = Scratch {
+            obs: vec![0.0; d],
+            s: vec![0.0; d],
+            s_a: vec![0.0; d],
+            s_prev: vec![0.0; d],
+            pa: vec![(0.0, 0.0); env.n_actions()],
+            ..Scratch::default()
+        };
+        Self {
+            params,
+            env,
+            pop: state.population,
+            rng: state.rng,
+            time: state.time,
+            probes,
+            scratch,
+            #[cfg(test)]
+            updates: Vec::new(),
+        }
+    }
+
+    /// The state to save for a bit-exact resume.
+    pub fn state(&self) -> TcsState<N> {
+        TcsState {
+            population: self.pop.clone(),
+            rng: self.rng.clone(),
+            time: self.time,
+        }
+    }
+
+    /// The population.
+    pub fn population(&self) -> &Population<N> {
+        &self.pop
+    }
+
+    /// The environment.
+    pub fn env(&self) -> &E {
+        &self.env
+    }
+
+    /// The parameters.
+    pub fn params(&self) -> &CheckedParams {
+        &self.params
+    }
+
+    /// Run one trial.
+    pub fn trial(&mut self, mode: TrialMode, record_path: bool) -> Result<TrialReport, TcsError> {
+        let learn = match mode {
+            TrialMode::Explore => true,
+            TrialMode::Exploit => self.params.learn_in_exploit,
+            TrialMode::Static => false,
+        };
+        let explore = mode == TrialMode::Explore;
+        let mut sc = std::mem::take(&mut self.scratch);
+        let result = self.run_trial(mode, learn, explore, record_path, &mut sc);
+        self.scratch = sc;
+        result
+    }
+
+    fn run_trial(
+        &mut self,
+        mode: TrialMode,
+        learn: bool,
+        explore: bool,
+        record_path: bool,
+        sc: &mut Scratch,
+    ) -> Result<TrialReport, TcsError> {
+        let p = self.params.clone();
+        for c in self.pop.classifiers_mut() {
+            c.net.reset();
+        }
+        match mode {
+            TrialMode::Static => {
+                if !self.env.reset_static(&mut self.rng, &mut sc.obs) {
+                    return Err(TcsError::NoStaticStart);
+                }
+            }
+            _ => self.env.reset(&mut self.rng, &mut sc.obs),
+        }
+        scale_into(&sc.obs, self.env.bounds(), &mut sc.s);
+
+        let mut report = TrialReport {
+            path: record_path.then(|| {
+                vec![PathPoint {
+                    state: self.env.true_state(),
+                    action: None,
+                    new_match_set: false,
+                    forced_drop: false,
+                }]
+            }),
+            ..TrialReport::default()
+        };
+        sc.prev.clear();
+        let mut prev_ti = 0usize;
+        let mut has_prev = false;
+
+        while report.macro_steps < p.max_macro_steps {
+            // --- form [M] (covering on explore trials only)
+            self.match_set(&sc.s, &mut sc.m);
+            if explore {
+                self.cover(&mut sc.m, &sc.s)?;
+            }
+            report.macro_steps += 1;
+            if learn && p.ga_clock == GaClock::MacroSteps {
+                self.time += 1.0;
+            }
+            let max_p = self.prediction_array(&sc.m, &sc.s, &mut sc.pa);
+
+            // --- [A]-1 gets the discounted best prediction of this state
+            if has_prev && learn {
+                let target = (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
+                self.update_set(&sc.prev, &sc.s_prev, target);
+                if explore {
+                    let mut live = [&mut sc.m, &mut sc.prev];
+                    self.run_ga_in(1, &mut live, &sc.s_prev);
+                }
+            }
+
+            // --- choose the system action, form [A]
+            let mut action = match self.select_action(&sc.pa, explore) {
+                Some(a) => a,
+                None => self.rng.gen_range(0..self.env.n_actions()),
+            };
+            sc.a.clear();
+            sc.a.extend(
+                sc.m.iter()
+                    .copied()
+                    .filter(|&i| self.pop.classifiers()[i].act == Some(action)),
+            );
+            sc.s_a.copy_from_slice(&sc.s);
+            let mut ti = 0usize;
+            let mut first = true;
+
+            // --- the drop-decision cycle
+            loop {
+                let out = self.env.step(action, &mut self.rng, &mut sc.obs);
+                report.agent_steps += 1;
+                ti += 1;
+                if learn && p.ga_clock == GaClock::AgentSteps {
+                    self.time += 1.0;
+                }
+                scale_into(&sc.obs, self.env.bounds(), &mut sc.s);
+                if let Some(path) = report.path.as_mut() {
+                    path.push(PathPoint {
+                        state: self.env.true_state(),
+                        action: Some(action),
+                        new_match_set: first,
+                        forced_drop: out.forced_drop,
+                    });
+                }
+                first = false;
+                if out.done {
+                    report.reached_goal = true;
+                    if learn {
+                        let tt = match p.reward_time {
+                            RewardTime::MacroSteps => report.macro_steps,
+                            RewardTime::AgentSteps => report.agent_steps,
+                        };
+                        let target = (-p.phi * tt as f64).exp() * out.reward;
+                        self.update_set(&sc.a, &sc.s_a, target);
+                        if explore {
+                            let mut live = [&mut sc.a];
+                            self.run_ga_in(0, &mut live, &sc.s_a);
+                        }
+                    }
+                    return Ok(report);
+                }
+                if out.forced_drop {
+                    report.drops.forced += 1;
+                    break;
+                }
+                if ti >= p.t_drop {
+                    report.drops.t_drop += 1;
+                    break;
+                }
+                if sc.a.is_empty() {
+                    report.drops.no_match += 1;
+                    break;
+                }
+                // every member of [A] recomputes matching and action
+                self.evaluate(&sc.a, &sc.s);
+                let n_match =
+                    sc.a.iter()
+                        .filter(|&&i| self.pop.classifiers()[i].act.is_some())
+                        .count();
+                if n_match == 0 {
+                    report.drops.no_match += 1;
+                    break;
+                }
+                if n_match < sc.a.len() {
+                    let pick = self.pick_member(&sc.a, &sc.s, explore);
+                    let pick_matches = self.pop.classifiers()[pick].act.is_some();
+                    let cls = self.pop.classifiers();
+                    sc.keep.clear();
+                    sc.keep.extend(
+                        sc.a.iter()
+                            .copied()
+                            .filter(|&i| cls[i].act.is_some() == pick_matches),
+                    );
+                    std::mem::swap(&mut sc.a, &mut sc.keep);
+                    if !pick_matches {
+                        report.drops.partial_match += 1;
+                        break;
+                    }
+                }
+                // the members now all match; do they agree?
+                let a0 = self.pop.classifiers()[sc.a[0]].act;
+                let agree = sc.a.iter().all(|&i| self.pop.classifiers()[i].act == a0);
+                let new_action = if agree {
+                    a0.expect("members match")
+                } else {
+                    let pick = self.pick_member(&sc.a, &sc.s, explore);
+                    let cls = self.pop.classifiers();
+                    let winner = cls[pick].act.expect("members match");
+                    sc.a.retain(|&i| cls[i].act == Some(winner));
+                    winner
+                };
+                if new_action != action {
+                    report.action_switches += 1;
+                    action = new_action;
+                }
+            }
+            // the dropped set becomes [A]-1
+            std::mem::swap(&mut sc.prev, &mut sc.a);
+            sc.s_prev.copy_from_slice(&sc.s_a);
+            prev_ti = ti;
+            has_prev = true;
+        }
+        Ok(report)
+    }
+
+    /// Every classifier processes `s`; `m` receives those that match and
+    /// advocate an action.
+    fn match_set(&mut self, s: &[f64], m: &mut Vec<usize>) {
+        let netp = self.params.net;
+        let env = &self.env;
+        let eval = |c: &mut Classifier<N>| {
+            let a = c.net.activate(s, &netp);
+            c.act = if a.matches() { env.decode(a) } else { None };
+        };
+        let cls = self.pop.classifiers_mut();
+        if self.params.parallel_matching {
+            cls.par_iter_mut().with_min_len(256).for_each(eval);
+        } else {
+            cls.iter_mut().for_each(eval);
+        }
+        m.clear();
+        m.extend(
+            self.pop
+                .classifiers()
+                .iter()
+                .enumerate()
+                .filter(|(_, c)| c.act.is_some())
+                .map(|(i, _)| i),
+        );
+    }
+
+    /// Members of `set` process `s`.
+    fn evaluate(&mut self, set: &[usize], s: &[f64]) {
+        let netp = self.params.net;
+        let env = &self.env;
+        let cls = self.pop.classifiers_mut();
+        for &i in set {
+            let c = &mut cls[i];
+            let a = c.net.activate(s, &netp);
+            c.act = if a.matches() { env.decode(a) } else { None };
+        }
+    }
+
+    /// Create classifiers for every action missing from [M].
+    fn cover(&mut self, m: &mut Vec<usize>, s: &[f64]) -> Result<(), TcsError> {
+        let n_actions = self.env.n_actions();
+        for action in 0..n_actions {
+            if m.iter()
+                .any(|&i| self.pop.classifiers()[i].act == Some(action))
+            {
+                continue;
+            }
+            let set_size: f64 = m
+                .iter()
+                .map(|&i| f64::from(self.pop.classifiers()[i].numerosity))
+                .sum::<f64>()
+                + 1.0;
+            let mut found = None;
+            for _ in 0..self.params.covering_attempts {
+                let mut net =
+                    N::random(s.len(), &self.params.init, &self.params.net, &mut self.rng);
+                let a = net.activate(s, &self.params.net);
+                if a.matches() && self.env.decode(a) == Some(action) {
+                    found = Some(net);
+                    break;
+                }
+            }
+            let Some(net) = found else {
+                return Err(TcsError::Covering {
+                    action,
+                    attempts: self.params.covering_attempts,
+                });
+            };
+            let mut cl = Classifier::new(
+                net,
+                s.len(),
+                self.params.initial_error,
+                self.params.initial_fitness,
+                self.time,
+                set_size,
+            );
+            cl.act = Some(action);
+            let i = self.pop.push(cl);
+            m.push(i);
+            while self.pop.numerosity() > self.params.population as u64 {
+                let p = &self.params;
+                self.pop
+                    .delete_one(p.theta_del, p.delta, &mut self.rng, &mut [&mut *m]);
+            }
+        }
+        Ok(())
+    }
+
+    /// The prediction array over [M] (fitness-weighted mean prediction per
+    /// action, `(sum F p, sum F)` in `pa`); returns the best value, if any action is present.
+    fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [(f64, f64)]) -> Option<f64> {
+        pa.iter_mut().for_each(|e| *e = (0.0, 0.0));
+        let cls = self.pop.classifiers();
+        let mut present = [false; 64];
+        for &i in m {
+            let c = &cls[i];
+            let a = c.act.expect("members of [M] match");
+            let e = &mut pa[a];
+            e.0 += c.fitness * c.prediction(s, self.params.x0);
+            e.1 += c.fitness;
+            if a < 64 {
+                present[a] = true;
+            }
+        }
+        pa.iter_mut()
+            .enumerate()
+            .filter(|(a, _)| *a >= 64 || present[*a])
+            .map(|(_, e)| {
+                // store the mean in .0; .1 > 0 marks presence
+                let v = if e.1 > 0.0 { e.0 / e.1 } else { 0.0 };
+                *e = (v, 1.0);
+                v
+            })
+            .fold(None, |best: Option<f64>, v| {
+                Some(best.map_or(v, |b| b.max(v)))
+            })
+    }
+
+    /// Explore: roulette on the prediction-array values (uniform among the
+    /// present actions if none is positive); exploit: the best (lowest index on ties).
+    fn select_action(&mut self, pa: &[(f64, f64)], explore: bool) -> Option<usize> {
+        let present = || pa.iter().enumerate().filter(|(_, e)| e.1 > 0.0);
+        present().next()?;
+        if explore {
+            let total: f64 = present().map(|(_, e)| e.0.max(0.0)).sum();
+            if total > 0.0 && total.is_finite() {
+                let mut pick = self.rng.gen::<f64>() * total;
+                let mut last = 0;
+                for (a, e) in present() {
+                    last = a;
+                    pick -= e.0.max(0.0);
+                    if pick <= 0.0 && e.0 > 0.0 {
+                        return Some(a);
+                    }
+                }
+                return Some(last);
+            }
+            let n = present().count();
+            let k = self.rng.gen_range(0..n);
+            return present().nth(k).map(|(a, _)| a);
+        }
+        let mut best: Option<(usize, f64)> = None;
+        for (a, e) in present() {
+            if best.is_none_or(|(_, v)| e.0 > v) {
+                best = Some((a, e.0));
+            }
+        }
+        best.map(|(a, _)| a)
+    }
+
+    /// Pick a member of [A] by fitness-weighted payoff `F p(s)` (fitness
+    /// alone if no weight is positive): roulette on explore, the best on exploit.
+    fn pick_member(&mut self, set: &[usize], s: &[f64], explore: bool) -> usize {
+        let cls = self.pop.classifiers();
+        let x0 = self.params.x0;
+        let by_payoff = set
+            .iter()
+            .any(|&i| cls[i].fitness * cls[i].prediction(s, x0) > 0.0);
+        let w = |i: usize| {
+            if by_payoff {
+                cls[i].fitness * cls[i].prediction(s, x0)
+            } else {
+                cls[i].fitness
+            }
+        };
+        if explore {
+            ga::roulette_by(set, w, &mut self.rng)
+        } else {
+            let mut best = set[0];
+            for &i in &set[1..] {
+                if w(i) > w(best) {
+                    best = i;
+                }
+            }
+            best
+        }
+    }
+
+    /// Update the members of `set` towards `target` (prediction state `s`).
+    fn update_set(&mut self, set: &[usize], s: &[f64], target: f64) {
+        if set.is_empty() {
+            return;
+        }
+        #[cfg(test)]
+        self.updates.push((set.to_vec(), target));
+        let p = &self.params;
+        let cls = self.pop.classifiers_mut();
+        let set_num: f64 = set.iter().map(|&i| f64::from(cls[i].numerosity)).sum();
+        for &i in set {
+            let c = &mut cls[i];
+            c.experience += 1;
+            let pred = c.prediction(s, p.x0);
+            c.error = mam(c.error, (target - pred).abs(), c.experience, p.beta);
+            nlms_update(&mut c.weights, s, p.x0, p.eta, target, pred);
+            c.set_size = mam(c.set_size, set_num, c.experience, p.beta);
+        }
+        let acc_sum: f64 = set
+            .iter()
+            .map(|&i| accuracy(cls[i].error, p.eps0, p.alpha, p.nu) * f64::from(cls[i].numerosity))
+            .sum();
+        for &i in set {
+            let c = &mut cls[i];
+            let k = accuracy(c.error, p.eps0, p.alpha, p.nu) * f64::from(c.numerosity);
+            c.fitness += p.beta * (k / acc_sum - c.fitness);
+        }
+    }
+
+    /// Run the GA in `live[which]` if its trigger fires; every other set in
+    /// `live` is kept valid across deletions.
+    fn run_ga_in(&mut self, which: usize, live: &mut [&mut Vec<usize>], s: &[f64]) {
+        let p = self.params.clone();
+        let now = self.time;
+        if live[which].is_empty()
+            || !ga::should_run(self.pop.classifiers(), live[which], now, p.theta_ga)
+        {
+            return;
+        }
+        for &i in live[which].iter() {
+            self.pop.classifiers_mut()[i].ts = now;
+        }
+        let set: &[usize] = live[which];
+        let parents = [
+            ga::roulette(self.pop.classifiers(), set, &mut self.rng),
+            ga::roulette(self.pop.classifiers(), set, &mut self.rng),
+        ];
+        let _ = s;
+        let mut children = Vec::with_capacity(2);
+        for &pi in &parents {
+            children.push(ga::offspring(
+                &self.pop.classifiers()[pi],
+                &p,
+                now,
+                &mut self.rng,
+            ));
+        }
+        for child in children {
+            let subsumer = if p.ga_subsumption {
+                parents.iter().copied().find(|&pi| {
+                    let par = &self.pop.classifiers()[pi];
+                    par.experience > p.theta_sub
+                        && par.error < p.eps0
+                        && ga::more_general(&par.net, &child.net, &self.probes, &p.net, |a| {
+                            self.env.decode(a)
+                        })
+                })
+            } else {
+                None
+            };
+            match subsumer {
+                Some(pi) => self.pop.add_copy(pi),
+                None => {
+                    self.pop.insert(child);
+                }
+            }
+        }
+        while self.pop.numerosity() > p.population as u64 {
+            self.pop
+                .delete_one(p.theta_del, p.delta, &mut self.rng, live);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,294 @@
+//! Every engine parameter, with its literature name, the paper's value and
+//! where it comes from; [`Params::check`] validates them all at once.
+
+use crate::net::{InitSpec, NetParams};
+use serde::{Deserialize, Serialize};
+use std::fmt;
+
+/// Which clock `t_t` in the temporal reward `exp(-phi t_t) r` counts.
+///
+/// The paper says "the total number of agent steps taken in the trial"; taken
+/// literally with `phi = 0.45`, the reward underflows on every task but the
+/// coarse grid (PAPER_GAPS.md §4.3), so the default counts macro steps.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RewardTime {
+    /// `t_t` = match-set formations so far in the trial (default).
+    #[default]
+    MacroSteps,
+    /// `t_t` = agent steps so far in the trial (the paper's literal wording).
+    AgentSteps,
+}
+
+/// Which clock the GA trigger `now - mean(ts) > theta_ga` uses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GaClock {
+    /// `now` counts action-set formations (macro steps), explore and exploit (default).
+    #[default]
+    MacroSteps,
+    /// `now` counts agent steps.
+    AgentSteps,
+}
+
+/// The engine's parameters. Inert data: build it (or deserialize it), then
+/// call [`check`](Params::check) once; the engine only accepts checked values.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Params {
+    /// `N`: maximum summed numerosity of the population (mountain car 1000,
+    /// grid 20000, robot 3000; paper).
+    pub population: usize,
+    /// `beta`: learning rate of error, fitness and set size (paper: 0.2).
+    pub beta: f64,
+    /// `alpha`: accuracy fall-off (Wilson 2001: 0.1).
+    pub alpha: f64,
+    /// `nu`: accuracy exponent (Wilson 2001: 5).
+    pub nu: f64,
+    /// `eps0`: error below which a classifier is accurate (1% of the maximum
+    /// reward 1000: 10).
+    pub eps0: f64,
+    /// `eta`: learning rate of the computed prediction (paper: 0.2).
+    pub eta: f64,
+    /// `x0`: constant input of the computed prediction (paper: 1).
+    pub x0: f64,
+    /// `theta_GA`: GA threshold on `now - mean ts` (paper: 50).
+    pub theta_ga: f64,
+    /// `theta_del`: experience after which low fitness raises the deletion
+    /// vote (paper: 50).
+    pub theta_del: u64,
+    /// `delta`: fraction of mean fitness below which the deletion vote is
+    /// raised (Wilson 2001: 0.1).
+    pub delta: f64,
+    /// `theta_sub`: experience a parent needs to subsume a child (Wilson 2001: 20).
+    pub theta_sub: u64,
+    /// GA subsumption on or off (paper: on).
+    pub ga_subsumption: bool,
+    /// Offspring fitness as a fraction of the parent's fitness per
+    /// numerosity unit (XCS: 0.1).
+    pub fitness_reduction: f64,
+    /// `phi`: discount of the external reward by trial time (paper: 0.45).
+    pub phi: f64,
+    /// `rho`: discount of the delayed reward by macro-step length (paper: 0.005).
+    pub rho: f64,
+    /// `t_drop`: maximum agent steps one action set controls the agent
+    /// (mountain car 20, grid 0.05: 20, grid 0.005: 200, robot 300; paper).
+    pub t_drop: usize,
+    /// Initial error of a covered classifier (Wilson 2001: 0).
+    pub initial_error: f64,
+    /// Initial fitness of a covered classifier (Wilson 2001: 0.01).
+    pub initial_fitness: f64,
+    /// Macro steps after which a trial times out (paper: 200).
+    pub max_macro_steps: usize,
+    /// Random networks tried per missing action before covering gives up.
+    pub covering_attempts: usize,
+    /// The clock of `t_t` in the temporal reward.
+    pub reward_time: RewardTime,
+    /// The clock of the GA trigger.
+    pub ga_clock: GaClock,
+    /// Whether exploit trials update predictions (never the GA). Default off:
+    /// exploit trials only measure.
+    pub learn_in_exploit: bool,
+    /// Evaluate the match set in parallel (rayon). Results are identical
+    /// either way; off by default because repeats already run in parallel.
+    pub parallel_matching: bool,
+    /// How new networks are built (covering).
+    pub init: InitSpec,
+    /// Network constants.
+    pub net: NetParams,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            population: 1000,
+            beta: 0.2,
+            alpha: 0.1,
+            nu: 5.0,
+            eps0: 10.0,
+            eta: 0.2,
+            x0: 1.0,
+            theta_ga: 50.0,
+            theta_del: 50,
+            delta: 0.1,
+            theta_sub: 20,
+            ga_subsumption: true,
+            fitness_reduction: 0.1,
+            phi: 0.45,
+            rho: 0.005,
+            t_drop: 20,
+            initial_error: 0.0,
+            initial_fitness: 0.01,
+            max_macro_steps: 200,
+            covering_attempts: 100_000,
+            reward_time: RewardTime::MacroSteps,
+            ga_clock: GaClock::MacroSteps,
+            learn_in_exploit: false,
+            parallel_matching: false,
+            init: InitSpec::default(),
+            net: NetParams::default(),
+        }
+    }
+}
+
+/// A parameter outside its allowed range.
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+#[error("{field} = {value} is out of range: allowed {allowed}")]
+pub struct ParamError {
+    /// Dotted name of the parameter, as in a config file.
+    pub field: String,
+    /// The offending value, printed.
+    pub value: String,
+    /// The allowed range, in words.
+    pub allowed: String,
+}
+
+fn check_f(field: &str, v: f64, lo: f64, hi: f64, lo_open: bool) -> Result<(), ParamError> {
+    let ok = v.is_finite() && (if lo_open { v > lo } else { v >= lo }) && v <= hi;
+    if ok {
+        Ok(())
+    } else {
+        let l = if lo_open { "(" } else { "[" };
+        Err(ParamError {
+            field: field.to_string(),
+            value: fmt_value(v),
+            allowed: format!("{l}{}, {}]", fmt_value(lo), fmt_value(hi)),
+        })
+    }
+}
+
+fn check_u(field: &str, v: u64, lo: u64, hi: u64) -> Result<(), ParamError> {
+    if (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(ParamError {
+            field: field.to_string(),
+            value: v.to_string(),
+            allowed: format!("[{lo}, {hi}]"),
+        })
+    }
+}
+
+fn fmt_value(v: f64) -> String {
+    if v == f64::MAX {
+        "inf".into()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// A [`Params`] that passed [`Params::check`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct CheckedParams(Params);
+
+impl std::ops::Deref for CheckedParams {
+    type Target = Params;
+    fn deref(&self) -> &Params {
+        &self.0
+    }
+}
+
+impl fmt::Display for CheckedParams {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{:?}", self.0)
+    }
+}
+
+impl Params {
+    /// Validate every value; the first one out of range is reported with its
+    /// dotted config name and allowed range.
+    pub fn check(self) -> Result<CheckedParams, ParamError> {
+        const BIG: f64 = f64::MAX;
+        check_u("population", self.population as u64, 1, 10_000_000)?;
+        check_f("beta", self.beta, 0.0, 1.0, true)?;
+        check_f("alpha", self.alpha, 0.0, 1.0, true)?;
+        check_f("nu", self.nu, 0.0, 100.0, true)?;
+        check_f("eps0", self.eps0, 0.0, BIG, true)?;
+        check_f("eta", self.eta, 0.0, 1.0, true)?;
+        check_f("x0", self.x0, 0.0, BIG, false)?;
+        check_f("theta_ga", self.theta_ga, 0.0, BIG, false)?;
+        check_u("theta_del", self.theta_del, 0, u64::MAX)?;
+        check_f("delta", self.delta, 0.0, 1.0, false)?;
+        check_u("theta_sub", self.theta_sub, 0, u64::MAX)?;
+        check_f("fitness_reduction", self.fitness_reduction, 0.0, 1.0, false)?;
+        check_f("phi", self.phi, 0.0, BIG, false)?;
+        check_f("rho", self.rho, 0.0, BIG, false)?;
+        check_u("t_drop", self.t_drop as u64, 1, 1_000_000)?;
+        check_f("initial_error", self.initial_error, 0.0, BIG, false)?;
+        check_f("initial_fitness", self.initial_fitness, 0.0, BIG, true)?;
+        check_u("max_macro_steps", self.max_macro_steps as u64, 1, 1_000_000)?;
+        check_u(
+            "covering_attempts",
+            self.covering_attempts as u64,
+            1,
+            1_000_000_000,
+        )?;
+        check_u("init.hidden", self.init.hidden as u64, 1, 1000)?;
+        check_f(
+            "init.connection_prob",
+            self.init.connection_prob,
+            0.0,
+            1.0,
+            false,
+        )?;
+        let n = &self.net;
+        check_f("net.lif_a", n.lif_a, -BIG, BIG, false)?;
+        check_f("net.lif_b", n.lif_b, 0.0, 1.0, false)?;
+        check_f("net.lif_c", n.lif_c, 0.0, BIG, false)?;
+        check_f("net.lif_threshold", n.lif_threshold, 0.0, BIG, true)?;
+        check_u("net.network_steps", n.network_steps as u64, 1, 1000)?;
+        check_u(
+            "net.high_spikes",
+            n.high_spikes as u64,
+            1,
+            n.network_steps as u64,
+        )?;
+        check_f("net.mlp_high", n.mlp_high, 0.0, 1.0, false)?;
+        check_f(
+            "net.weight_perturbation",
+            n.weight_perturbation,
+            0.0,
+            2.0,
+            false,
+        )?;
+        check_f("net.rate_min", n.rate_min, 0.0, 1.0, false)?;
+        check_f("net.rate_max", n.rate_max, n.rate_min, 1.0, false)?;
+        check_f(
+            "net.new_neuron_connection_prob",
+            n.new_neuron_connection_prob,
+            0.0,
+            1.0,
+            false,
+        )?;
+        Ok(CheckedParams(self))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_pass() {
+        assert!(Params::default().check().is_ok());
+    }
+
+    #[test]
+    fn errors_name_field_and_range() {
+        let p = Params {
+            beta: 1.5,
+            ..Params::default()
+        };
+        let e = p.check().unwrap_err();
+        assert_eq!(e.field, "beta");
+        assert_eq!(e.to_string(), "beta = 1.5 is out of range: allowed (0, 1]");
+        let p = Params {
+            init: InitSpec {
+                hidden: 1,
+                connection_prob: 1.2,
+            },
+            ..Params::default()
+        };
+        assert_eq!(p.check().unwrap_err().field, "init.connection_prob");
+    }
+}

@@ -1,0 +1,309 @@
+//! The drop-decision cycle, branch by branch, on a scripted environment with
+//! scripted networks; covering; invariants; determinism.
+
+use super::*;
+use crate::env::{Outcome, StateError};
+use crate::lcs::testnet::Scripted;
+use crate::lcs::Params;
+use crate::net::Activation;
+
+/// A corridor: the goal is reached after `goal_after` agent steps; action =
+/// first output bit (0 or 1). Records the actions it was given.
+#[derive(Clone, Debug)]
+struct ScriptEnv {
+    goal_after: usize,
+    t: usize,
+    actions: Vec<usize>,
+    decodes: bool,
+}
+
+const BOUNDS: [(f64, f64); 2] = [(0.0, 100.0), (0.0, 1.0)];
+
+impl ScriptEnv {
+    fn new(goal_after: usize) -> Self {
+        Self {
+            goal_after,
+            t: 0,
+            actions: Vec::new(),
+            decodes: true,
+        }
+    }
+}
+
+impl Environment for ScriptEnv {
+    fn state_dim(&self) -> usize {
+        2
+    }
+    fn n_actions(&self) -> usize {
+        2
+    }
+    fn bounds(&self) -> &[(f64, f64)] {
+        &BOUNDS
+    }
+    fn state_names(&self) -> &[&'static str] {
+        &["t", "zero"]
+    }
+    fn reset<R: Rng + ?Sized>(&mut self, _rng: &mut R, obs: &mut [f64]) {
+        self.t = 0;
+        obs.copy_from_slice(&[0.0, 0.0]);
+    }
+    fn reset_static<R: Rng + ?Sized>(&mut self, rng: &mut R, obs: &mut [f64]) -> bool {
+        self.reset(rng, obs);
+        true
+    }
+    fn step<R: Rng + ?Sized>(&mut self, action: usize, _rng: &mut R, obs: &mut [f64]) -> Outcome {
+        self.t += 1;
+        self.actions.push(action);
+        obs.copy_from_slice(&[self.t as f64, 0.0]);
+        let done = self.t >= self.goal_after;
+        Outcome {
+            reward: if done { 1000.0 } else { 0.0 },
+            done,
+            forced_drop: false,
+        }
+    }
+    fn decode(&self, a: Activation) -> Option<usize> {
+        self.decodes.then_some(usize::from(!a.out1))
+    }
+    fn true_state(&self) -> Vec<f64> {
+        vec![self.t as f64]
+    }
+    fn true_state_names(&self) -> &[&'static str] {
+        &["t"]
+    }
+    fn set_true_state(&mut self, _: &[f64], _: &mut [f64]) -> Result<(), StateError> {
+        Ok(())
+    }
+    fn max_reward(&self) -> f64 {
+        1000.0
+    }
+}
+
+/// Scripted outputs: `Some((out1, out2))` matches, `None` does not.
+type Bits = Option<(bool, bool)>;
+
+const A0: Option<(bool, bool)> = Some((true, false)); // advocates action 0
+const A1: Option<(bool, bool)> = Some((false, false)); // advocates action 1
+const NO: Option<(bool, bool)> = None; // does not match
+
+fn params(t_drop: usize) -> CheckedParams {
+    Params {
+        t_drop,
+        learn_in_exploit: true,
+        ..Params::default()
+    }
+    .check()
+    .unwrap()
+}
+
+/// An engine whose population is the scripted classifiers, each with
+/// prediction `w0` and fitness `f`.
+fn engine(
+    scripts: &[(&[Bits], f64, f64)],
+    goal_after: usize,
+    t_drop: usize,
+) -> Tcs<Scripted, ScriptEnv> {
+    let mut pop = Population::new();
+    for (k, (script, w0, f)) in scripts.iter().enumerate() {
+        let mut c = Classifier::new(Scripted::script(k as u32, script), 2, 0.0, *f, 0.0, 1.0);
+        c.weights[0] = *w0;
+        pop.push(c);
+    }
+    let state = TcsState {
+        population: pop,
+        rng: rng_from_seed(1),
+        time: 0.0,
+    };
+    Tcs::from_state(params(t_drop), ScriptEnv::new(goal_after), state)
+}
+
+fn close(a: f64, b: f64) -> bool {
+    (a - b).abs() < 1e-9
+}
+
+fn goal_target(macro_steps: usize) -> f64 {
+    (-0.45 * macro_steps as f64).exp() * 1000.0
+}
+
+fn delayed_target(ti: usize, max_p: f64) -> f64 {
+    (-0.005 * ti as f64).exp() * max_p
+}
+
+#[test]
+fn all_agree_and_persist() {
+    let mut t = engine(&[(&[A0], 100.0, 0.5), (&[A0], 50.0, 0.5)], 5, 20);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps, r.reached_goal), (1, 5, true));
+    assert_eq!(r.drops, DropCounts::default());
+    assert_eq!(t.updates.len(), 1);
+    assert_eq!(t.updates[0].0, vec![0, 1]);
+    assert!(close(t.updates[0].1, goal_target(1)));
+    assert!(t
+        .population()
+        .classifiers()
+        .iter()
+        .all(|c| c.experience == 1));
+}
+
+#[test]
+fn none_match_drops() {
+    // both match at [M], neither at the next state, both again at the new [M]
+    let s: &[Bits] = &[A0, NO, A0, A0];
+    let mut t = engine(&[(s, 100.0, 0.5), (s, 100.0, 0.5)], 3, 20);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!(r.drops.no_match, 1);
+    assert_eq!((r.macro_steps, r.agent_steps), (2, 3));
+    // [A]-1 = both, 1 agent step long, target from PA = 100
+    assert_eq!(t.updates[0].0, vec![0, 1]);
+    assert!(close(t.updates[0].1, delayed_target(1, 100.0)));
+    assert_eq!(t.updates[1].0, vec![0, 1]);
+    assert!(close(t.updates[1].1, goal_target(2)));
+}
+
+#[test]
+fn t_drop_ends_the_macro_step() {
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 5, 2);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps), (3, 5));
+    assert_eq!(r.drops.t_drop, 2);
+    assert_eq!(t.updates.len(), 3);
+    assert!(close(t.updates[0].1, delayed_target(2, 100.0)));
+    let p1 = t.updates[1].1;
+    assert!(
+        p1 < 100.0 && p1 > 0.0,
+        "second delayed target from the updated prediction"
+    );
+    assert!(close(t.updates[2].1, goal_target(3)));
+}
+
+#[test]
+fn some_match_and_the_pick_matches() {
+    // classifier 0 always matches and has the larger F*p; 1 stops matching
+    let mut t = engine(&[(&[A0], 100.0, 0.9), (&[A0, NO], 100.0, 0.1)], 3, 20);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps), (1, 3));
+    assert_eq!(r.drops, DropCounts::default());
+    // only the matching one stays in [A] and is updated
+    assert_eq!(t.updates, vec![(vec![0], t.updates[0].1)]);
+    assert!(close(t.updates[0].1, goal_target(1)));
+    assert_eq!(t.population().classifiers()[1].experience, 0);
+}
+
+#[test]
+fn some_match_and_the_pick_does_not_match() {
+    // classifier 1 has the larger F*p but stops matching: the matching one
+    // (0) is removed, 1 stays as [A] and the cycle ends
+    let mut t = engine(&[(&[A0], 100.0, 0.1), (&[A0, NO], 200.0, 0.9)], 2, 20);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!(r.drops.partial_match, 1);
+    assert_eq!((r.macro_steps, r.agent_steps), (2, 2));
+    // [A]-1 = {1}, updated with the PA of the new [M] = {0}: 100
+    assert_eq!(t.updates[0].0, vec![1]);
+    assert!(close(t.updates[0].1, delayed_target(1, 100.0)));
+    assert_eq!(t.updates[1].0, vec![0]);
+    assert!(close(t.updates[1].1, goal_target(2)));
+}
+
+#[test]
+fn members_disagree_and_a_winner_is_picked() {
+    // both advocate 0 at [M]; then 1 switches to action 1 and wins (larger F*p)
+    let mut t = engine(&[(&[A0], 100.0, 0.1), (&[A0, A1], 100.0, 0.9)], 2, 20);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps), (1, 2));
+    assert_eq!(r.action_switches, 1);
+    assert_eq!(t.env().actions, vec![0, 1]);
+    // the loser gets no update
+    assert_eq!(t.updates, vec![(vec![1], goal_target(1))]);
+    assert_eq!(t.population().classifiers()[0].experience, 0);
+}
+
+#[test]
+fn covering_gives_every_action_an_advocate() {
+    let p = params(20);
+    let mut t: Tcs<Scripted, _> = Tcs::new(p, ScriptEnv::new(3), 9);
+    let mut m = Vec::new();
+    let s = [0.0, 0.0];
+    t.match_set(&s, &mut m);
+    assert!(m.is_empty());
+    t.cover(&mut m, &s).unwrap();
+    for a in 0..2 {
+        assert!(m
+            .iter()
+            .any(|&i| t.population().classifiers()[i].act == Some(a)));
+    }
+}
+
+#[test]
+fn covering_bound_is_an_error_not_a_hang() {
+    let p = Params {
+        covering_attempts: 50,
+        ..Params::default()
+    }
+    .check()
+    .unwrap();
+    let mut env = ScriptEnv::new(3);
+    env.decodes = false;
+    let mut t: Tcs<Scripted, _> = Tcs::new(p, env, 9);
+    let e = t.trial(TrialMode::Explore, false).unwrap_err();
+    assert!(matches!(e, TcsError::Covering { attempts: 50, .. }));
+}
+
+#[test]
+fn static_trial_needs_a_static_start_and_changes_nothing() {
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 3, 20);
+    let before = serde_json::to_string(&t.state().population).unwrap();
+    let r = t.trial(TrialMode::Static, false).unwrap();
+    assert!(r.reached_goal);
+    assert!(t.updates.is_empty());
+    assert_eq!(
+        serde_json::to_string(&t.state().population).unwrap(),
+        before
+    );
+}
+
+#[test]
+fn paths_mark_match_set_formations() {
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 5, 2);
+    let r = t.trial(TrialMode::Exploit, true).unwrap();
+    let path = r.path.unwrap();
+    assert_eq!(path.len(), 6);
+    let marks: Vec<bool> = path.iter().map(|p| p.new_match_set).collect();
+    assert_eq!(marks, vec![false, true, false, true, false, true]);
+}
+
+#[test]
+fn population_invariants_over_random_runs() {
+    for seed in 0..8 {
+        let p = Params {
+            population: 40,
+            theta_ga: 2.0,
+            t_drop: 3,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t: Tcs<Scripted, _> = Tcs::new(p, ScriptEnv::new(7), seed);
+        for k in 0..60 {
+            let mode = if k % 2 == 0 {
+                TrialMode::Explore
+            } else {
+                TrialMode::Exploit
+            };
+            t.trial(mode, false).unwrap();
+            let pop = t.population();
+            assert!(pop.numerosity() <= 40);
+            let sum: u64 = pop
+                .classifiers()
+                .iter()
+                .map(|c| u64::from(c.numerosity))
+                .sum();
+            assert_eq!(sum, pop.numerosity());
+            for c in pop.classifiers() {
+                assert!(c.numerosity > 0);
+                for v in [c.fitness, c.error, c.set_size] {
+                    assert!(v.is_finite() && v >= 0.0);
+                }
+            }
+        }
+    }
+}

@@ -1,41 +1,272 @@
-//! Placeholder: the Mlp network is being written (issue 2).
-#![allow(missing_docs, unused_variables, clippy::todo)]
+//! The feed-forward sigmoid MLP classifier network (the paper's baseline).
 
+use super::genome::{GenomeError, GenomeKind, OUTPUTS};
 use super::*;
 
-/// Placeholder.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// A stateless feed-forward MLP classifier (paper, Experiment 2: "MLP TCS").
+///
+/// Hidden neuron `j`: `h_j = sigmoid(bias_j + sum_i w_ij x_i)` over enabled
+/// input sites; output `o`: `y_o = sigmoid(bias_o + sum_j w_jo h_j)`; an
+/// output is high when `y_o > params.mlp_high`. Weights are in `[-1, 1]`,
+/// biases in `[0, 1]`; there are no hidden->hidden sites. `sigmoid` is the
+/// logistic function `1 / (1 + e^-z)`. Serialisation stores the [`Genome`].
+#[derive(Clone, Debug, Deserialize)]
+#[serde(try_from = "Genome")]
 pub struct Mlp {
     genome: Genome,
+    n_in: usize,
+    /// Effective input weights, one row of `n_in` per hidden neuron, `0` for
+    /// an empty site.
+    w_hidden: Vec<f64>,
+    /// Hidden biases.
+    b_hidden: Vec<f64>,
+    /// Effective hidden weights, one row of `h` per output.
+    w_out: Vec<f64>,
+    /// Output biases.
+    b_out: [f64; OUTPUTS],
+    /// Scratch: hidden activations of the current input.
+    act: Vec<f64>,
+}
+
+#[inline(always)]
+fn sigmoid(z: f64) -> f64 {
+    1.0 / (1.0 + (-z).exp())
+}
+
+#[inline(always)]
+fn dot(w: &[f64], x: &[f64]) -> f64 {
+    w.iter().zip(x).fold(0.0, |acc, (w, x)| acc + w * x)
+}
+
+impl Serialize for Mlp {
+    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+        self.genome.serialize(serializer)
+    }
+}
+
+impl TryFrom<Genome> for Mlp {
+    type Error = GenomeError;
+
+    /// Fails with [`GenomeError::Kind`] for a spiking genome.
+    fn try_from(genome: Genome) -> Result<Self, GenomeError> {
+        if genome.kind() != GenomeKind::Mlp {
+            return Err(GenomeError::Kind("not an MLP genome"));
+        }
+        Ok(Self::build(genome))
+    }
+}
+
+impl Mlp {
+    /// An MLP from explicit parts, validated; see [`Genome::mlp`] for the layout.
+    pub fn from_parts(
+        n_in: usize,
+        input_hidden: Vec<Option<f64>>,
+        hidden_output: Vec<Option<f64>>,
+        hidden_bias: Vec<f64>,
+        output_bias: [f64; OUTPUTS],
+        rates: Rates,
+    ) -> Result<Self, GenomeError> {
+        Genome::mlp(
+            n_in,
+            input_hidden,
+            hidden_output,
+            hidden_bias,
+            output_bias,
+            rates,
+        )
+        .map(Self::build)
+    }
+
+    /// The genome.
+    pub fn genome(&self) -> &Genome {
+        &self.genome
+    }
+
+    /// The three output activations (in `(0, 1)`) for `input`.
+    ///
+    /// # Panics
+    /// If `input.len() != self.n_inputs()`.
+    pub fn outputs(&mut self, input: &[f64]) -> [f64; OUTPUTS] {
+        assert_eq!(input.len(), self.n_in, "input length");
+        let n_in = self.n_in;
+        for ((row, b), a) in self
+            .w_hidden
+            .chunks_exact(n_in.max(1))
+            .zip(&self.b_hidden)
+            .zip(&mut self.act)
+        {
+            *a = sigmoid(b + dot(row, input));
+        }
+        let h = self.act.len();
+        let mut y = [0.0; OUTPUTS];
+        for ((row, b), y) in self.w_out.chunks_exact(h).zip(&self.b_out).zip(&mut y) {
+            *y = sigmoid(b + dot(row, &self.act));
+        }
+        y
+    }
+
+    fn build(genome: Genome) -> Self {
+        let n_in = genome.n_in();
+        let h = genome.hidden();
+        let w = |s: &Option<f64>| s.unwrap_or(0.0);
+        let mut w_hidden: Vec<f64> = genome.input_hidden().iter().map(w).collect();
+        if n_in == 0 {
+            // One zero "row" per neuron, so the row iterator still yields h rows.
+            w_hidden = vec![0.0; h];
+        }
+        let w_out = genome.hidden_output().iter().map(w).collect();
+        let b_hidden = genome.hidden_bias().to_vec();
+        let mut b_out = [0.0; OUTPUTS];
+        b_out.copy_from_slice(genome.output_bias());
+        Mlp {
+            genome,
+            n_in,
+            w_hidden,
+            b_hidden,
+            w_out,
+            b_out,
+            act: vec![0.0; h],
+        }
+    }
 }
 
 impl Network for Mlp {
     const KIND: &'static str = "mlp";
+
     fn random<R: Rng + ?Sized>(
         n_in: usize,
         init: &InitSpec,
-        params: &NetParams,
+        _params: &NetParams,
         rng: &mut R,
     ) -> Self {
-        todo!()
+        Self::build(Genome::random(GenomeKind::Mlp, n_in, init, rng))
     }
+
+    /// A no-op: an MLP has no state.
     fn reset(&mut self) {}
+
+    /// # Panics
+    /// If `input.len() != self.n_inputs()`.
     fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation {
-        todo!()
+        let y = self.outputs(input);
+        Activation {
+            out1: y[0] > params.mlp_high,
+            out2: y[1] > params.mlp_high,
+            dont_match: y[2] > params.mlp_high,
+        }
     }
+
     fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
-        todo!()
+        let mut genome = self.genome.clone();
+        genome.mutate(params, rng);
+        *self = Self::build(genome);
     }
+
     fn stats(&self) -> NetworkStats {
-        todo!()
+        self.genome.stats()
     }
+
     fn rates(&self) -> Rates {
-        todo!()
+        self.genome.rates()
     }
+
     fn same_genome(&self, other: &Self) -> bool {
-        todo!()
+        self.genome == other.genome
     }
+
     fn n_inputs(&self) -> usize {
-        todo!()
+        self.n_in
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::rng_from_seed;
+
+    fn rates() -> Rates {
+        Rates {
+            mu: 0.5,
+            tau: 0.5,
+            psi: 0.5,
+            omega: 0.5,
+        }
+    }
+
+    #[test]
+    fn hand_computed_outputs() {
+        // 2 inputs, 2 hidden. h0 = s(0.1 + 0.5 x0 - 1.0 x1), h1 = s(0.2 + 0.3 x1)
+        // (the site from input 0 to hidden 1 is empty).
+        let mut net = Mlp::from_parts(
+            2,
+            vec![Some(0.5), Some(-1.0), None, Some(0.3)],
+            vec![Some(1.0), Some(-1.0), None, Some(0.5), Some(-0.2), None],
+            vec![0.1, 0.2],
+            [0.0, 0.4, 1.0],
+            rates(),
+        )
+        .unwrap();
+        let s = |z: f64| 1.0 / (1.0 + (-z).exp());
+        let x = [0.6, 0.8];
+        let h0 = s(0.1 + 0.5 * 0.6 - 0.8);
+        let h1 = s(0.2 + 0.3 * 0.8);
+        let y = [s(h0 - h1), s(0.4 + 0.5 * h1), s(1.0 - 0.2 * h0)];
+        let got = net.outputs(&x);
+        for (g, e) in got.iter().zip(y) {
+            assert!((g - e).abs() < 1e-12, "{got:?} vs {y:?}");
+        }
+        // y0 = s(h0 - h1) < 0.5 since h0 < h1; y1, y2 > 0.5.
+        let act = net.activate(&x, &NetParams::default());
+        assert_eq!(
+            act,
+            Activation {
+                out1: false,
+                out2: true,
+                dont_match: true
+            }
+        );
+    }
+
+    #[test]
+    fn threshold_is_strict() {
+        // No connections, zero output biases: every output is exactly 0.5.
+        let mut net =
+            Mlp::from_parts(1, vec![None], vec![None; 3], vec![0.0], [0.0; 3], rates()).unwrap();
+        assert_eq!(net.outputs(&[1.0]), [0.5; 3]);
+        assert_eq!(
+            net.activate(&[1.0], &NetParams::default()),
+            Activation::default()
+        );
+    }
+
+    #[test]
+    fn stateless_and_round_trips() {
+        let mut rng = rng_from_seed(5);
+        let p = NetParams::default();
+        let init = InitSpec {
+            hidden: 3,
+            connection_prob: 0.5,
+        };
+        let mut net = Mlp::random(3, &init, &p, &mut rng);
+        let x = [0.1, 0.5, 0.9];
+        let first = net.outputs(&x);
+        net.outputs(&[0.9, 0.9, 0.9]);
+        assert_eq!(net.outputs(&x), first);
+        let json = serde_json::to_string(&net).unwrap();
+        let mut back: Mlp = serde_json::from_str(&json).unwrap();
+        assert!(back.same_genome(&net));
+        assert_eq!(back.outputs(&x), first);
+        let spiking = Spiking::random(3, &init, &p, &mut rng);
+        let json = serde_json::to_string(&spiking).unwrap();
+        assert!(serde_json::from_str::<Mlp>(&json).is_err());
+    }
+
+    #[test]
+    fn zero_inputs_still_work() {
+        let mut rng = rng_from_seed(6);
+        let p = NetParams::default();
+        let mut net = Mlp::random(0, &InitSpec::default(), &p, &mut rng);
+        net.activate(&[], &p);
+        assert_eq!(net.stats().sites, 3);
     }
 }

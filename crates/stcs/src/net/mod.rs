@@ -14,7 +14,7 @@ mod genome;
 mod mlp;
 mod spiking;
 
-pub use genome::{Genome, NeuronKind};
+pub use genome::{Genome, GenomeError, GenomeKind, NeuronKind, OUTPUTS};
 pub use mlp::Mlp;
 pub use spiking::Spiking;
 

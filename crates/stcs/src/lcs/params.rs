@@ -120,7 +120,7 @@ impl Default for Params {
             initial_error: 0.0,
             initial_fitness: 0.01,
             max_macro_steps: 200,
-            covering_attempts: 100_000,
+            covering_attempts: 10_000,
             reward_time: RewardTime::MacroSteps,
             ga_clock: GaClock::MacroSteps,
             learn_in_exploit: false,

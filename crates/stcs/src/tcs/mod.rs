@@ -70,6 +70,9 @@ pub struct TrialReport {
     pub action_switches: usize,
     /// Drops by cause.
     pub drops: DropCounts,
+    /// Actions that covering could not supply (no random network advocated
+    /// them within `covering_attempts`); they stay missing from that [M].
+    pub covering_failures: usize,
     /// The path, when asked for.
     pub path: Option<Vec<PathPoint>>,
 }
@@ -77,14 +80,13 @@ pub struct TrialReport {
 /// An engine failure.
 #[derive(Debug, thiserror::Error)]
 pub enum TcsError {
-    /// Covering found no random network that matches and advocates the action.
+    /// Covering found no random network that matches and advocates *any*
+    /// action in this state, so the match set would stay empty.
     #[error(
-        "covering gave up: no random network matched and advocated action {action} \
-         in {attempts} attempts (raise covering_attempts or change init)"
+        "covering gave up: no random network matched and advocated any action \
+         ({attempts} attempts per action; raise covering_attempts or change init)"
     )]
     Covering {
-        /// The missing action.
-        action: usize,
         /// Attempts made.
         attempts: usize,
     },
@@ -249,7 +251,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             // --- form [M] (covering on explore trials only)
             self.match_set(&sc.s, &mut sc.m);
             if explore {
-                self.cover(&mut sc.m, &sc.s)?;
+                report.covering_failures += self.cover(&mut sc.m, &sc.s)?;
             }
             report.macro_steps += 1;
             if learn && p.ga_clock == GaClock::MacroSteps {
@@ -418,8 +420,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         }
     }
 
-    /// Create classifiers for every action missing from [M].
-    fn cover(&mut self, m: &mut Vec<usize>, s: &[f64]) -> Result<(), TcsError> {
+    /// Create classifiers for every action missing from [M]. An action no
+    /// random network advocates within the bound stays missing (counted in the
+    /// return value): in some states no network can (a spiking network is
+    /// silent for the first steps when every input is near 0). Only an [M]
+    /// left empty is an error.
+    fn cover(&mut self, m: &mut Vec<usize>, s: &[f64]) -> Result<usize, TcsError> {
+        let mut failures = 0;
         let n_actions = self.env.n_actions();
         for action in 0..n_actions {
             if m.iter()
@@ -443,10 +450,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 }
             }
             let Some(net) = found else {
-                return Err(TcsError::Covering {
-                    action,
-                    attempts: self.params.covering_attempts,
-                });
+                failures += 1;
+                continue;
             };
             let mut cl = Classifier::new(
                 net,
@@ -465,7 +470,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                     .delete_one(p.theta_del, p.delta, &mut self.rng, &mut [&mut *m]);
             }
         }
-        Ok(())
+        if m.is_empty() {
+            return Err(TcsError::Covering {
+                attempts: self.params.covering_attempts,
+            });
+        }
+        Ok(failures)
     }
 
     /// The prediction array over [M] (fitness-weighted mean prediction per

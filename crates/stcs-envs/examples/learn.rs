@@ -1,0 +1,55 @@
+//! Quick learning check: `cargo run --release -p stcs-envs --example learn -- grid 0.05 2000 3000 spiking 1`
+use stcs::lcs::Params;
+use stcs::net::{Mlp, Network, Spiking};
+use stcs::tcs::{Tcs, TrialMode};
+use stcs::env::Environment;
+use stcs_envs::grid_world::{GridWorld, GridWorldConfig};
+use stcs_envs::mountain_car::{MountainCar, MountainCarConfig};
+
+fn run<N: Network, E: Environment>(env: E, p: Params, trials: usize, seed: u64) {
+    let t_drop = p.t_drop;
+    let opt = env.optimum(t_drop);
+    println!("optimum: {:?}", opt.map(|o| (o.agent_steps, o.macro_steps)));
+    let mut tcs: Tcs<N, E> = Tcs::new(p.check().unwrap(), env, seed);
+    let (mut ms, mut ag, mut n, mut goal) = (0.0, 0.0, 0.0, 0.0);
+    let mut cf = 0usize; let mut sw = 0usize;
+    let t0 = std::time::Instant::now();
+    for t in 1..=trials {
+        let mode = if t % 2 == 1 { TrialMode::Explore } else { TrialMode::Exploit };
+        let r = tcs.trial(mode, false).unwrap();
+        cf += r.covering_failures; sw += r.action_switches;
+        if mode == TrialMode::Exploit {
+            ms += r.macro_steps as f64;
+            ag += r.agent_steps as f64;
+            n += 1.0;
+            goal += r.reached_goal as u8 as f64;
+        }
+        if t % 200 == 0 {
+            let s = tcs.population().summary();
+            println!(
+                "trial {t:6} macro {:7.2} agent {:7.1} goal {:.2} | pop {} num {} hid {:.2} conn {:.2} err {:.1} mu {:.2} cf {} sw {} | {:.1}s",
+                ms / n, ag / n, goal / n, s.macroclassifiers, s.numerosity, s.hidden_neurons, s.connectivity, s.mean_error, s.mu, cf, sw,
+                t0.elapsed().as_secs_f64()
+            );
+            (ms, ag, n, goal) = (0.0, 0.0, 0.0, 0.0); cf = 0; sw = 0;
+        }
+    }
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    let task = a[1].as_str();
+    let step: f64 = a[2].parse().unwrap();
+    let pop: usize = a[3].parse().unwrap();
+    let trials: usize = a[4].parse().unwrap();
+    let kind = a[5].as_str();
+    let seed: u64 = a[6].parse().unwrap();
+    let t_drop: usize = a.get(7).map(|s| s.parse().unwrap()).unwrap_or(20);
+    let p = Params { population: pop, t_drop, ..Params::default() };
+    match (task, kind) {
+        ("grid", "spiking") => run::<Spiking, _>(GridWorld::new(GridWorldConfig { step, ..Default::default() }).unwrap(), p, trials, seed),
+        ("grid", _) => run::<Mlp, _>(GridWorld::new(GridWorldConfig { step, ..Default::default() }).unwrap(), p, trials, seed),
+        ("mc", "spiking") => run::<Spiking, _>(MountainCar::new(MountainCarConfig::default()).unwrap(), p, trials, seed),
+        _ => run::<Mlp, _>(MountainCar::new(MountainCarConfig::default()).unwrap(), p, trials, seed),
+    }
+}

@@ -28,17 +28,21 @@ pub struct Spiking {
     n_in: usize,
     /// Hidden neurons.
     h: usize,
-    /// Effective incoming weights of each hidden neuron, one row of
-    /// `n_in + h` per neuron: inputs then hidden, the presynaptic sign
-    /// applied, `0` for an empty site.
-    w_hidden: Vec<f64>,
-    /// Effective incoming weights of each output, one row of `h` per output.
+    /// Effective input->hidden weights, *input-major*: row `i` holds the
+    /// `h` weights from input `i` (index `i * h + j`); `0` for an empty site.
+    w_in: Vec<f64>,
+    /// Effective hidden->hidden weights, target-major (index `j * h + k`,
+    /// from `k` to `j`), the presynaptic sign applied.
+    w_rec: Vec<f64>,
+    /// Effective hidden->output weights, one row of `h` per output, the
+    /// presynaptic sign applied.
     w_out: Vec<f64>,
-    /// Presynaptic spikes (`0.0`/`1.0`) of the hidden rows: this step's
-    /// input spikes, then the previous step's hidden spikes.
-    pre: Vec<f64>,
-    /// This step's hidden spikes.
-    spikes: Vec<f64>,
+    /// The previous network step's hidden spikes as masks (all ones = spiked); state.
+    s_prev: Vec<u64>,
+    /// Scratch of the general path: input currents of the hidden neurons.
+    current: Vec<f64>,
+    /// Scratch of the general path: this step's hidden spikes (masks).
+    s_cur: Vec<u64>,
     /// Membrane potentials of the input neurons.
     m_in: Vec<f64>,
     /// Membrane potentials of the hidden neurons.
@@ -57,19 +61,28 @@ struct Lif {
 }
 
 impl Lif {
-    /// One neuron update under input `i`; returns `1.0` on a spike, else `0.0`.
+    /// One neuron update under input current `i`; returns the spike as a
+    /// mask: all ones if the neuron spiked, else zero.
+    ///
+    /// Spike iff `v > threshold` iff `threshold - v < 0` (both finite; equal
+    /// values give `+0`): its sign bit, spread by an arithmetic shift, is
+    /// the mask. The reset is a bit-mask select. Both are branch-free, as
+    /// spikes are unpredictable (a `bool` select gets compiled to a branch).
     #[inline(always)]
-    fn step(self, m: &mut f64, i: f64) -> f64 {
+    fn step(self, m: &mut f64, i: f64) -> u64 {
         let v = (*m + (i + self.a - self.b * *m)).max(0.0);
-        let spike = v > self.threshold;
-        *m = if spike { self.c } else { v };
-        f64::from(u8::from(spike))
+        let mask = (((self.threshold - v).to_bits() as i64) >> 63) as u64;
+        *m = f64::from_bits((self.c.to_bits() & mask) | (v.to_bits() & !mask));
+        mask
     }
 }
 
+/// `w` if the spike mask is set, else `+0.0`: the same sum as `w * s` for a
+/// spike `s` in `{0, 1}` (adding `+0.0` or `-0.0` to a sum that starts at
+/// `+0.0` changes nothing), without the multiplication's latency.
 #[inline(always)]
-fn dot(w: &[f64], x: &[f64]) -> f64 {
-    w.iter().zip(x).fold(0.0, |acc, (w, x)| acc + w * x)
+fn gate(w: f64, spike: u64) -> f64 {
+    f64::from_bits(w.to_bits() & spike)
 }
 
 impl Serialize for Spiking {
@@ -122,24 +135,116 @@ impl Spiking {
         (&self.m_in, &self.m_hidden, &self.m_out)
     }
 
+    /// `steps` network steps for a hidden layer of exactly `H` neurons:
+    /// the hidden state lives in fixed-size arrays and the loops over the
+    /// hidden layer unroll. Returns the output spike counts.
+    ///
+    /// Every current is summed in the same order as in
+    /// [`run_general`](Self::run_general) (inputs ascending, then hidden
+    /// neurons ascending, from `0.0`), so both give bit-identical results.
+    #[inline(never)]
+    fn run_fixed<const H: usize>(&mut self, input: &[f64], lif: Lif, steps: usize) -> [u64; 3] {
+        debug_assert_eq!(self.h, H);
+        let mut w_rec = [[0.0; H]; H];
+        for (row, w) in w_rec.iter_mut().zip(self.w_rec.chunks_exact(H)) {
+            row.copy_from_slice(w);
+        }
+        let mut w_out = [[0.0; H]; OUTPUTS];
+        for (row, w) in w_out.iter_mut().zip(self.w_out.chunks_exact(H)) {
+            row.copy_from_slice(w);
+        }
+        let mut m_hidden = [0.0; H];
+        m_hidden.copy_from_slice(&self.m_hidden);
+        let mut prev = [0u64; H];
+        prev.copy_from_slice(&self.s_prev);
+        let mut m_out = self.m_out;
+        let mut counts = [0u64; OUTPUTS];
+        let m_in = &mut self.m_in[..];
+        let w_in = &self.w_in[..];
+        for _ in 0..steps {
+            let mut current = [0.0; H];
+            for ((m, &x), w) in m_in.iter_mut().zip(input).zip(w_in.chunks_exact(H)) {
+                let s = lif.step(m, x);
+                for j in 0..H {
+                    current[j] += gate(w[j], s);
+                }
+            }
+            let mut spikes = [0u64; H];
+            for j in 0..H {
+                let mut i = current[j];
+                for k in 0..H {
+                    i += gate(w_rec[j][k], prev[k]);
+                }
+                spikes[j] = lif.step(&mut m_hidden[j], i);
+            }
+            for o in 0..OUTPUTS {
+                let mut i = 0.0;
+                for j in 0..H {
+                    i += gate(w_out[o][j], spikes[j]);
+                }
+                counts[o] += lif.step(&mut m_out[o], i) & 1;
+            }
+            prev = spikes;
+        }
+        self.m_hidden.copy_from_slice(&m_hidden);
+        self.s_prev.copy_from_slice(&prev);
+        self.m_out = m_out;
+        counts
+    }
+
+    /// `steps` network steps for any hidden layer size; see
+    /// [`run_fixed`](Self::run_fixed).
+    fn run_general(&mut self, input: &[f64], lif: Lif, steps: usize) -> [u64; 3] {
+        let h = self.h;
+        let mut counts = [0u64; OUTPUTS];
+        for _ in 0..steps {
+            for ((m, &x), w) in self
+                .m_in
+                .iter_mut()
+                .zip(input)
+                .zip(self.w_in.chunks_exact(h))
+            {
+                let s = lif.step(m, x);
+                for (i, &w) in self.current.iter_mut().zip(w) {
+                    *i += gate(w, s);
+                }
+            }
+            for (j, (i, s)) in self.current.iter_mut().zip(&mut self.s_cur).enumerate() {
+                for (&w, &p) in self.w_rec[j * h..(j + 1) * h].iter().zip(&self.s_prev) {
+                    *i += gate(w, p);
+                }
+                *s = lif.step(&mut self.m_hidden[j], *i);
+                *i = 0.0;
+            }
+            for (o, row) in self.w_out.chunks_exact(h).enumerate() {
+                let i = row
+                    .iter()
+                    .zip(&self.s_cur)
+                    .fold(0.0, |i, (&w, &s)| i + gate(w, s));
+                counts[o] += lif.step(&mut self.m_out[o], i) & 1;
+            }
+            self.s_prev.copy_from_slice(&self.s_cur);
+        }
+        counts
+    }
+
     fn build(genome: Genome) -> Self {
         let n_in = genome.n_in();
         let h = genome.hidden();
         let w = |s: &Option<f64>| s.unwrap_or(0.0);
-        let mut w_hidden = Vec::with_capacity(h * (n_in + h));
-        for j in 0..h {
-            w_hidden.extend(
-                genome.input_hidden()[j * n_in..(j + 1) * n_in]
-                    .iter()
-                    .map(w),
-            );
-            let row = &genome.hidden_hidden()[j * h..(j + 1) * h];
-            w_hidden.extend(
+        let mut w_in = Vec::with_capacity(n_in * h);
+        for i in 0..n_in {
+            w_in.extend((0..h).map(|j| w(&genome.input_hidden()[j * n_in + i])));
+        }
+        let w_rec = genome
+            .hidden_hidden()
+            .chunks_exact(h)
+            .flat_map(|row| {
                 row.iter()
                     .zip(genome.neurons())
-                    .map(|(s, k)| k.sign() * w(s)),
-            );
-        }
+                    .map(|(s, k)| k.sign() * w(s))
+            })
+            .collect();
         let w_out = genome
             .hidden_output()
             .chunks_exact(h)
@@ -153,10 +258,12 @@ impl Spiking {
             genome,
             n_in,
             h,
-            w_hidden,
+            w_in,
+            w_rec,
             w_out,
-            pre: vec![0.0; n_in + h],
-            spikes: vec![0.0; h],
+            s_prev: vec![0; h],
+            current: vec![0.0; h],
+            s_cur: vec![0; h],
             m_in: vec![0.0; n_in],
             m_hidden: vec![0.0; h],
             m_out: [0.0; OUTPUTS],
@@ -177,8 +284,7 @@ impl Network for Spiking {
     }
 
     fn reset(&mut self) {
-        self.pre.fill(0.0);
-        self.spikes.fill(0.0);
+        self.s_prev.fill(0);
         self.m_in.fill(0.0);
         self.m_hidden.fill(0.0);
         self.m_out = [0.0; OUTPUTS];
@@ -194,37 +300,19 @@ impl Network for Spiking {
             c: params.lif_c,
             threshold: params.lif_threshold,
         };
-        let Spiking {
-            n_in,
-            h,
-            w_hidden,
-            w_out,
-            pre,
-            spikes,
-            m_in,
-            m_hidden,
-            m_out,
-            ..
-        } = self;
-        let (n_in, h) = (*n_in, *h);
-        let mut counts = [0.0f64; OUTPUTS];
-        for _ in 0..params.network_steps {
-            for ((m, s), &x) in m_in.iter_mut().zip(&mut pre[..n_in]).zip(input) {
-                *s = lif.step(m, x);
-            }
-            for ((row, m), s) in w_hidden
-                .chunks_exact(n_in + h)
-                .zip(m_hidden.iter_mut())
-                .zip(spikes.iter_mut())
-            {
-                *s = lif.step(m, dot(row, pre));
-            }
-            pre[n_in..].copy_from_slice(spikes);
-            for ((row, m), count) in w_out.chunks_exact(h).zip(m_out.iter_mut()).zip(&mut counts) {
-                *count += lif.step(m, dot(row, spikes));
-            }
-        }
-        let high = params.high_spikes as f64;
+        let steps = params.network_steps;
+        let counts = match self.h {
+            1 => self.run_fixed::<1>(input, lif, steps),
+            2 => self.run_fixed::<2>(input, lif, steps),
+            3 => self.run_fixed::<3>(input, lif, steps),
+            4 => self.run_fixed::<4>(input, lif, steps),
+            5 => self.run_fixed::<5>(input, lif, steps),
+            6 => self.run_fixed::<6>(input, lif, steps),
+            7 => self.run_fixed::<7>(input, lif, steps),
+            8 => self.run_fixed::<8>(input, lif, steps),
+            _ => self.run_general(input, lif, steps),
+        };
+        let high = params.high_spikes as u64;
         Activation {
             out1: counts[0] >= high,
             out2: counts[1] >= high,
@@ -291,9 +379,16 @@ mod tests {
         let p = one_step();
         for _ in 0..5 {
             net.activate(&[1.0], &p);
-            assert_eq!(net.pre[0], 1.0);
+            // Reset to c = 0: it spiked (1.3 > 1).
             assert_eq!(net.m_in[0], 0.0);
         }
+        // Seen downstream: input, hidden and output spike 5 times in 5.
+        let mut net = chain(Some(1.0), [Some(1.0), None, None]);
+        let five = NetParams {
+            high_spikes: 5,
+            ..NetParams::default()
+        };
+        assert!(net.activate(&[1.0], &five).out1);
     }
 
     #[test]
@@ -301,17 +396,15 @@ mod tests {
         let mut net = chain(None, [None; 3]);
         let p = one_step();
         let mut trace = Vec::new();
-        let mut fired = Vec::new();
         for _ in 0..5 {
             net.activate(&[0.0], &p);
             trace.push(net.m_in[0]);
-            fired.push(net.pre[0]);
         }
         let expected = [0.3, 0.585, 0.85575, 0.0, 0.3];
         for (m, e) in trace.iter().zip(expected) {
             assert!((m - e).abs() < 1e-12, "{trace:?}");
         }
-        assert_eq!(fired, [0.0, 0.0, 0.0, 1.0, 0.0]);
+        // With c = 0 the reset to 0.0 at step 4 is the spike.
     }
 
     #[test]
@@ -445,7 +538,7 @@ mod tests {
         net.activate(&[1.0], &p);
         // Step 2: 0.3 + 1.0 + 0.3 - 0.015 > 1 -> spike.
         assert_eq!(net.m_hidden[1], 0.0);
-        assert_eq!(net.pre[2], 1.0);
+        assert_eq!(net.s_prev[1], u64::MAX);
     }
 
     #[test]
@@ -465,7 +558,7 @@ mod tests {
         net.reset();
         let zero = chain(Some(0.2), [Some(0.5); 3]);
         assert_eq!(net.potentials(), zero.potentials());
-        assert_eq!(net.pre, zero.pre);
+        assert_eq!(net.s_prev, zero.s_prev);
     }
 
     #[test]
@@ -490,6 +583,57 @@ mod tests {
         let mlp = Mlp::random(2, &init, &p, &mut rng);
         let json = serde_json::to_string(&mlp).unwrap();
         assert!(serde_json::from_str::<Spiking>(&json).is_err());
+    }
+
+    #[test]
+    fn zero_inputs_still_work() {
+        let p = NetParams::default();
+        let mut net =
+            Spiking::from_parts(0, vec![E], vec![], vec![None], vec![Some(1.0); 3], rates())
+                .unwrap();
+        net.activate(&[], &p);
+        // The hidden neuron integrated `a` each step (and fired at step 4).
+        assert!((net.m_hidden[0] - 0.3).abs() < 1e-12);
+    }
+
+    /// The fixed-size kernels and the general path agree bit for bit.
+    #[test]
+    fn fixed_and_general_paths_agree() {
+        let p = NetParams::default();
+        let lif = Lif {
+            a: p.lif_a,
+            b: p.lif_b,
+            c: p.lif_c,
+            threshold: p.lif_threshold,
+        };
+        let mut rng = rng_from_seed(21);
+        for hidden in 1..=8 {
+            for n_in in [0, 1, 2, 6] {
+                let init = InitSpec {
+                    hidden,
+                    connection_prob: 0.8,
+                };
+                let mut fixed = Spiking::random(n_in, &init, &p, &mut rng);
+                let mut general = fixed.clone();
+                for _ in 0..20 {
+                    let x: Vec<f64> = (0..n_in).map(|_| rng.gen()).collect();
+                    let a = match hidden {
+                        1 => fixed.run_fixed::<1>(&x, lif, 5),
+                        2 => fixed.run_fixed::<2>(&x, lif, 5),
+                        3 => fixed.run_fixed::<3>(&x, lif, 5),
+                        4 => fixed.run_fixed::<4>(&x, lif, 5),
+                        5 => fixed.run_fixed::<5>(&x, lif, 5),
+                        6 => fixed.run_fixed::<6>(&x, lif, 5),
+                        7 => fixed.run_fixed::<7>(&x, lif, 5),
+                        _ => fixed.run_fixed::<8>(&x, lif, 5),
+                    };
+                    let b = general.run_general(&x, lif, 5);
+                    assert_eq!(a, b);
+                    assert_eq!(fixed.potentials(), general.potentials());
+                    assert_eq!(fixed.s_prev, general.s_prev);
+                }
+            }
+        }
     }
 
     #[test]

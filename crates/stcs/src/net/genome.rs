@@ -123,7 +123,19 @@ pub enum GenomeError {
 }
 
 /// A network genome: structure, neuron types, weights, biases and rates.
-/// See the [module documentation](self) for the site layout.
+///
+/// `n_in` input neurons, a hidden layer of at least one neuron and three
+/// outputs. Connection sites: input->hidden, hidden->output and, for
+/// spiking genomes only, hidden->hidden (self-connections included); no
+/// input->output sites. A site holds `Some(weight)` or is empty (`None`).
+///
+/// Site layout is *target-major*:
+/// - input->hidden: index `j * n_in + i` (from input `i` to hidden `j`);
+/// - hidden->hidden: index `j * h + k` (from hidden `k` to hidden `j`);
+/// - hidden->output: index `o * h + j` (from hidden `j` to output `o`).
+///
+/// Every `Genome` that exists is valid: the constructors and
+/// deserialisation check the shape, the weight and bias ranges and the rates.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(try_from = "RawGenome")]
 pub struct Genome {
@@ -186,8 +198,8 @@ fn draw_site<R: Rng + ?Sized>(p: f64, range: (f64, f64), rng: &mut R) -> Option<
 }
 
 impl Genome {
-    /// A spiking genome from explicit parts (layout in the
-    /// [module documentation](self)); weights must be in `[0, 1]`.
+    /// A spiking genome from explicit parts (layout as in [`Genome`]);
+    /// weights must be in `[0, 1]`.
     pub fn spiking(
         n_in: usize,
         neurons: Vec<NeuronKind>,
@@ -210,9 +222,9 @@ impl Genome {
         .checked()
     }
 
-    /// An MLP genome from explicit parts (layout in the
-    /// [module documentation](self)); weights must be in `[-1, 1]` and
-    /// biases in `[0, 1]`. `hidden_bias` has one entry per hidden neuron.
+    /// An MLP genome from explicit parts (layout as in [`Genome`]); weights
+    /// must be in `[-1, 1]` and biases in `[0, 1]`. `hidden_bias` has one
+    /// entry per hidden neuron.
     pub fn mlp(
         n_in: usize,
         input_hidden: Vec<Option<f64>>,

@@ -25,8 +25,33 @@ fn show(name: &str, t_drop: usize, o: &Optimum, paper: &str) {
 
 fn main() {
     let car = MountainCar::new(MountainCarConfig::default()).expect("default config is valid");
-    let o = car.optimum(20).expect("mountain car has an optimum");
-    show("mountain car", 20, &o, "average optimal 1.6 macro steps");
+    let est = estimate_optimum(car.config(), &SolverParams::default());
+    show(
+        "mountain car",
+        20,
+        &est.optimum(20),
+        "average optimal 1.6 macro steps",
+    );
+    // The distribution behind the mean, to explain the gap to the paper.
+    let steps: Vec<usize> = est.best_steps().flatten().collect();
+    let n = steps.len() as f64;
+    let frac = |t: usize| steps.iter().filter(|&&s| s <= t).count() as f64 / n;
+    let max = steps.iter().max().copied().unwrap_or(0);
+    println!(
+        "mountain car agent steps: P(T<=20) = {:.3}, P(T<=40) = {:.3}, P(T<=60) = {:.3}, \
+         P(T<=100) = {:.3}, max {max}",
+        frac(20),
+        frac(40),
+        frac(60),
+        frac(100)
+    );
+    for t_drop in [20, 40, 60, 100, 200] {
+        println!(
+            "mountain car macro steps with t_drop {t_drop}: {:.4}",
+            est.macro_steps(t_drop).0
+        );
+    }
+    println!();
 
     if std::env::args().any(|a| a == "--check") {
         let params = SolverParams {

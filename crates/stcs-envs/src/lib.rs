@@ -34,7 +34,7 @@ pub struct ConfigError {
 
 /// Optimal macro steps from a start that needs `agent_steps` agent steps,
 /// when a macro step lasts at most `t_drop` agent steps and may switch action
-/// inside [A] (the paper's in-[A] action switching): `ceil(agent_steps / t_drop)`.
+/// inside \[A\] (the paper's in-\[A\] action switching): `ceil(agent_steps / t_drop)`.
 ///
 /// # Panics
 /// If `t_drop == 0` (a macro step of no agent steps does not exist).

@@ -45,7 +45,7 @@ fn main() {
         frac(60),
         frac(100)
     );
-    for t_drop in [20, 40, 60, 100, 200] {
+    for t_drop in [20, 40, 45, 50, 60, 100, 200] {
         println!(
             "mountain car macro steps with t_drop {t_drop}: {:.4}",
             est.macro_steps(t_drop).0

@@ -10,7 +10,7 @@
 //! The building blocks:
 //! - [`net`]: the classifier networks ([`net::Spiking`], [`net::Mlp`]) behind
 //!   the [`net::Network`] trait;
-//! - [`env`]: the [`env::Environment`] trait the tasks implement (the paper's
+//! - [`env`](mod@env): the [`env::Environment`] trait the tasks implement (the paper's
 //!   tasks live in the `stcs-envs` crate);
 //! - [`lcs`]: the XCSF machinery (classifiers, population, GA);
 //! - [`tcs`]: the trial loop with the drop-decision cycle;

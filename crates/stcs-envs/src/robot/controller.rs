@@ -34,7 +34,7 @@ enum Side {
 /// lower-right corner if `x ≥ y`, else the upper-left). Each waypoint lies
 /// just outside a box corner (`r·√2 + 2 cm` from it along the diagonal). It
 /// steers for the aim point if the straight leg there keeps the body radius
-/// + 1 cm from the box, else for the chosen side's corner waypoint if that
+/// plus 1 cm from the box, else for the chosen side's corner waypoint if that
 /// leg is clear, else for the lower-left corner waypoint (which a robot
 /// that drifted up beside the box while turning must round first).
 /// Steering is bang-bang: turn towards the target bearing while it is off by

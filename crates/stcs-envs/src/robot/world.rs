@@ -114,7 +114,7 @@ impl World {
     pub fn overlap(&self, x: f64, y: f64, r: f64) -> Option<Contact> {
         let mut best: Option<Contact> = None;
         let mut consider = |c: Contact| {
-            if c.depth > 0.0 && best.map_or(true, |b| c.depth > b.depth) {
+            if c.depth > 0.0 && best.is_none_or(|b| c.depth > b.depth) {
                 best = Some(c);
             }
         };

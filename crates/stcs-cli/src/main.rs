@@ -1,3 +1,156 @@
-//! The `stcs` command-line tool.
+//! The `stcs` command-line tool: run, resume and report Spiking TCS
+//! experiments, list and print configs, and inspect environments.
+//!
+//! A thin binary over the `stcs` and `stcs-envs` libraries: raw input is
+//! made valid in [`config`], engines are picked in [`engine`], repeats run
+//! in [`runner`], files are written by [`output`], figures and tables by
+//! [`report`]. Every error is printed once, on one line, and the process
+//! exits non-zero.
 
-fn main() {}
+mod args;
+mod config;
+mod engine;
+mod output;
+mod report;
+mod runner;
+mod trace;
+
+use anyhow::{bail, Context, Result};
+use args::{Cli, Command, ConfigArgs, RunArgs};
+use clap::Parser;
+use config::{Overrides, Source};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("error: {msg}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<ExitCode> {
+    match cli.command {
+        Command::Presets => {
+            for (name, about, _) in config::PRESETS {
+                println!("{name:<18} {about}");
+            }
+        }
+        Command::ShowConfig(a) => print!("{}", load(&a, Overrides::default())?.to_toml()?),
+        Command::Optimal(a) => {
+            let c = load(&a, Overrides::default())?;
+            match with_engine!(c, optimum_for(&c)) {
+                Some(o) => {
+                    println!("environment: {}  t_drop: {}", c.environment.kind(), c.engine.t_drop);
+                    println!("optimal agent steps: {:.3}", o.agent_steps);
+                    println!("optimal macro steps: {:.3}", o.macro_steps);
+                    if let (Some(m), Some(s)) = (o.static_macro_steps, o.static_agent_steps) {
+                        println!("static start: {s:.3} agent steps, {m:.3} macro steps");
+                    }
+                    println!("method: {}", o.method);
+                }
+                None => bail!("environment `{}` has no optimum estimate", c.environment.kind()),
+            }
+        }
+        Command::Run(a) => run_cmd(a)?,
+        Command::Resume(a) => {
+            let (config, _) = config::load_run_config(&a.dir)?;
+            let plan = runner::Plan {
+                dir: a.dir.clone(),
+                repeats: (0..config.repeats).collect(),
+                config,
+                threads: a.threads,
+                quiet: a.quiet,
+                stop_after: None,
+            };
+            start(&plan)?;
+            eprintln!("finished: {}", a.dir.display());
+        }
+        Command::Report(a) => {
+            let out = report::report(&a.dir, a.other.as_deref())?;
+            eprintln!("report written to {}", out.display());
+        }
+        Command::Trace(a) => print!("{}", trace::trace(&a)?),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn optimum_for<E: engine::RunEngine>(c: &config::Config) -> Option<stcs::env::Optimum> {
+    E::optimum(c)
+}
+
+fn load(a: &ConfigArgs, mut o: Overrides) -> Result<config::Config> {
+    o.set = a.set.clone();
+    config::load(&Source::resolve(&a.config)?, &o)
+}
+
+fn start(plan: &runner::Plan) -> Result<()> {
+    if engine::STAND_IN {
+        eprintln!("note: the classifier-system engine has not landed yet; repeats run a stand-in simulator");
+    }
+    ctrlc::set_handler(|| runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+    with_engine!(plan.config, execute_plan(plan))
+}
+
+fn execute_plan<E: engine::RunEngine>(plan: &runner::Plan) -> Result<()> {
+    runner::execute::<E>(plan)
+}
+
+fn run_cmd(a: RunArgs) -> Result<()> {
+    let source = Source::resolve(&a.config.config)?;
+    let overrides = Overrides {
+        set: a.config.set.clone(),
+        repeats: a.repeats,
+        trials: a.trials,
+        seed: a.seed,
+    };
+    let config = config::load(&source, &overrides)?;
+    if let Some(k) = a.repeat_index {
+        if k >= config.repeats {
+            bail!("--repeat-index {k} is out of range: the config has {} repeats (0..{})", config.repeats, config.repeats);
+        }
+    }
+    if a.threads == Some(0) {
+        bail!("--threads 0 is out of range: must be at least 1");
+    }
+    let dir = a.out.clone().unwrap_or_else(|| output::default_run_dir(&source.name));
+    let text = config.to_toml()?;
+    let config_path = dir.join("config.toml");
+    if dir.exists() {
+        if !dir.is_dir() {
+            bail!("output path {} exists and is not a directory", dir.display());
+        }
+        let existing = std::fs::read_to_string(&config_path).ok();
+        match (&existing, a.repeat_index) {
+            (Some(t), Some(_)) if *t == text => {}
+            (Some(_), Some(_)) => bail!("{} holds a run with a different config", dir.display()),
+            (None, _) if is_empty_dir(&dir) => {}
+            _ => bail!("output directory {} already exists (use `stcs resume` to continue a run)", dir.display()),
+        }
+    }
+    output::create_dir(&dir)?;
+    output::write_atomic(&config_path, text.as_bytes())?;
+    let plan = runner::Plan {
+        dir: dir.clone(),
+        repeats: match a.repeat_index {
+            Some(k) => vec![k],
+            None => (0..config.repeats).collect(),
+        },
+        config,
+        threads: a.threads,
+        quiet: a.quiet,
+        stop_after: a.stop_after_trials,
+    };
+    start(&plan)?;
+    eprintln!("finished: {}", dir.display());
+    Ok(())
+}
+
+fn is_empty_dir(dir: &std::path::Path) -> bool {
+    std::fs::read_dir(dir).map(|mut d| d.next().is_none()).unwrap_or(false)
+}

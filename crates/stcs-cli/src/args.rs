@@ -1,0 +1,116 @@
+//! Command-line arguments.
+
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+
+/// Spiking TCS experiments: run, resume, report, inspect.
+#[derive(Debug, Parser)]
+#[command(name = "stcs", version, about)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Run an experiment: every repeat of a preset or config file.
+    Run(RunArgs),
+    /// Continue every unfinished repeat of a run directory from its checkpoint.
+    Resume(ResumeArgs),
+    /// Draw the figures and the summary table of a run (or compare two runs).
+    Report(ReportArgs),
+    /// List the built-in presets.
+    Presets,
+    /// Print the full resolved config of a preset or file (every field).
+    ShowConfig(ConfigArgs),
+    /// Print the environment's estimated optimal agent and macro steps.
+    Optimal(ConfigArgs),
+    /// Step an environment from a given state through given actions; print CSV.
+    Trace(TraceArgs),
+}
+
+/// Settings of a run that the command line may override.
+#[derive(Debug, Args)]
+pub struct ConfigArgs {
+    /// A preset name (see `stcs presets`) or a config file.
+    pub config: String,
+    /// Override a config key by its dotted path, e.g. `engine.population=500`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+}
+
+/// `stcs run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The preset or config file and `--set` overrides.
+    #[command(flatten)]
+    pub config: ConfigArgs,
+    /// Number of repeats.
+    #[arg(long)]
+    pub repeats: Option<u64>,
+    /// Trials per repeat (explore plus exploit).
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// Master seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Run directory (default `runs/<preset>-<UTC timestamp>`).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Run only repeat K (for cluster job arrays; `report` merges them).
+    #[arg(long, value_name = "K")]
+    pub repeat_index: Option<u64>,
+    /// Plain log lines instead of progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Testing aid: stop every repeat after this many trials as if
+    /// interrupted (checkpoint written, `resume` continues).
+    #[arg(long, hide = true)]
+    pub stop_after_trials: Option<u64>,
+}
+
+/// `stcs resume`.
+#[derive(Debug, Args)]
+pub struct ResumeArgs {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Plain log lines instead of progress bars.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// `stcs report`.
+#[derive(Debug, Args)]
+pub struct ReportArgs {
+    /// The run directory; the report goes to `DIR/report/`.
+    pub dir: PathBuf,
+    /// A second run directory to compare against.
+    pub other: Option<PathBuf>,
+}
+
+/// `stcs trace`.
+#[derive(Debug, Args)]
+pub struct TraceArgs {
+    /// Environment kind: mountain-car, grid or robot.
+    pub env: String,
+    /// Override an environment setting, e.g. `step=0.005`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// The true start state, comma-separated.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+    pub start: Vec<f64>,
+    /// Actions to take, comma-separated integers.
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub actions: Vec<usize>,
+    /// Seed for the environment's noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}

@@ -1,0 +1,134 @@
+//! Files: atomic writes, the metrics CSV, run-directory names.
+
+use anyhow::{anyhow, bail, Context, Result};
+use std::fs;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use stcs::experiment::{MetricsRow, METRICS_COLUMNS};
+
+/// Write `bytes` to `path` atomically: a temporary file in the same
+/// directory, flushed, then renamed over `path`.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let name = path.file_name().ok_or_else(|| anyhow!("{} is not a file path", path.display()))?;
+    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
+    let result = (|| {
+        let mut f = fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = fs::remove_file(&tmp);
+    }
+    result.with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Create a directory (and parents), failing clearly if a file is in the way.
+pub fn create_dir(dir: &Path) -> Result<()> {
+    if dir.exists() && !dir.is_dir() {
+        bail!("output path {} exists and is not a directory", dir.display());
+    }
+    fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(|v| v.to_string()).unwrap_or_default()
+}
+
+/// The metrics CSV text for `rows` (header first).
+pub fn metrics_csv(rows: &[MetricsRow]) -> String {
+    let mut s = METRICS_COLUMNS.join(",");
+    s.push('\n');
+    for r in rows {
+        let fields = [
+            r.trial.to_string(),
+            r.exploit_macro_steps.to_string(),
+            r.exploit_agent_steps.to_string(),
+            opt(r.static_macro_steps),
+            opt(r.static_agent_steps),
+            r.macroclassifiers.to_string(),
+            r.numerosity.to_string(),
+            r.hidden_neurons.to_string(),
+            r.connected_hidden_neurons.to_string(),
+            r.connectivity.to_string(),
+            r.mu.to_string(),
+            r.tau.to_string(),
+            r.psi.to_string(),
+            r.omega.to_string(),
+            r.mean_error.to_string(),
+            r.action_switches.to_string(),
+            format!("{:.3}", r.elapsed_s),
+        ];
+        s.push_str(&fields.join(","));
+        s.push('\n');
+    }
+    s
+}
+
+/// Read a metrics CSV back: the header and the rows as named values
+/// (`None` for empty cells).
+pub fn read_metrics(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
+    let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
+    let expected = METRICS_COLUMNS.join(",");
+    if !header.starts_with(&expected) {
+        bail!("{}: unexpected header (expected it to start with `{expected}`)", path.display());
+    }
+    lines
+        .enumerate()
+        .map(|(i, line)| {
+            line.split(',')
+                .take(METRICS_COLUMNS.len())
+                .map(|cell| {
+                    if cell.is_empty() {
+                        Ok(None)
+                    } else {
+                        cell.parse::<f64>().map(Some).map_err(|_| {
+                            anyhow!("{} line {}: `{cell}` is not a number", path.display(), i + 2)
+                        })
+                    }
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// `runs/<name>-<UTC timestamp>`.
+pub fn default_run_dir(name: &str) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map(|d| d.as_secs())
+        .unwrap_or(0);
+    PathBuf::from("runs").join(format!("{name}-{}", utc_timestamp(secs)))
+}
+
+/// `YYYYMMDDTHHMMSSZ` for seconds since the Unix epoch (civil-from-days,
+/// proleptic Gregorian).
+pub fn utc_timestamp(secs: u64) -> String {
+    let days = (secs / 86_400) as i64;
+    let rem = secs % 86_400;
+    let z = days + 719_468;
+    let era = z.div_euclid(146_097);
+    let doe = z - era * 146_097;
+    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
+    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
+    let mp = (5 * doy + 2) / 153;
+    let d = doy - (153 * mp + 2) / 5 + 1;
+    let m = if mp < 10 { mp + 3 } else { mp - 9 };
+    let y = yoe + era * 400 + i64::from(m <= 2);
+    format!("{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z", rem / 3600, rem / 60 % 60, rem % 60)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn timestamps() {
+        assert_eq!(utc_timestamp(0), "19700101T000000Z");
+        assert_eq!(utc_timestamp(951_782_400), "20000229T000000Z");
+        assert_eq!(utc_timestamp(1_700_000_000), "20231114T221320Z");
+    }
+}

@@ -1,0 +1,296 @@
+//! `stcs report`: the paper's figure panels (mean across repeats with a
+//! shaded +-1 sd band) as SVG and PNG, and `summary.md`, a table of final
+//! metrics with Welch's two-tailed t-test when two runs are compared.
+//!
+//! Everything is read back from the run directories' files (data before
+//! pictures), so repeats run separately with `--repeat-index` into the same
+//! directory merge here.
+
+use crate::config::{load_run_config, Config};
+use crate::output::{read_metrics, write_atomic};
+use crate::runner::{collect_results, repeat_dir, RepeatResult};
+use anyhow::{anyhow, bail, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use stcs::experiment::{mean_sd, welch_t_test, METRICS_COLUMNS};
+
+/// One run directory, read back.
+struct Run {
+    label: String,
+    config: Config,
+    /// Per repeat, the metrics rows (cells by column index).
+    metrics: Vec<Vec<Vec<Option<f64>>>>,
+    results: Vec<RepeatResult>,
+}
+
+fn read_run(dir: &Path) -> Result<Run> {
+    let (config, _) = load_run_config(dir)?;
+    let mut metrics = Vec::new();
+    for k in 0..config.repeats {
+        let path = repeat_dir(dir, k).join("metrics.csv");
+        if path.exists() {
+            metrics.push(read_metrics(&path)?);
+        }
+    }
+    if metrics.is_empty() {
+        bail!("{} has no repeat with metrics yet", dir.display());
+    }
+    let results = collect_results(dir, &config)?;
+    let label = dir
+        .canonicalize()
+        .ok()
+        .and_then(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| dir.display().to_string());
+    Ok(Run {
+        label,
+        config,
+        metrics,
+        results,
+    })
+}
+
+/// `(trial, mean, sd)` across repeats of one column, `scale`d.
+fn series(run: &Run, column: &str, scale: f64) -> Vec<(f64, f64, f64)> {
+    let Some(c) = METRICS_COLUMNS.iter().position(|n| *n == column) else {
+        return Vec::new();
+    };
+    let mut by_trial: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for rows in &run.metrics {
+        for row in rows {
+            if let (Some(Some(t)), Some(Some(v))) = (row.first(), row.get(c)) {
+                by_trial.entry(*t as u64).or_default().push(v * scale);
+            }
+        }
+    }
+    by_trial
+        .into_iter()
+        .map(|(t, v)| {
+            let s = mean_sd(&v);
+            (t as f64, s.mean, s.sd)
+        })
+        .collect()
+}
+
+struct Line {
+    label: String,
+    color: RGBColor,
+    points: Vec<(f64, f64, f64)>,
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(0x1f, 0x77, 0xb4),
+    RGBColor(0xd6, 0x27, 0x28),
+    RGBColor(0x2c, 0xa0, 0x2c),
+    RGBColor(0xff, 0x7f, 0x0e),
+    RGBColor(0x94, 0x67, 0xbd),
+    RGBColor(0x8c, 0x56, 0x4b),
+    RGBColor(0xe3, 0x77, 0xc2),
+    RGBColor(0x17, 0xbe, 0xcf),
+];
+
+fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, y_label: &str, lines: &[Line]) -> Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("cannot draw `{title}`: {e}");
+    root.fill(&WHITE).map_err(err)?;
+    let pts = lines.iter().flat_map(|l| l.points.iter());
+    let (mut x1, mut y0, mut y1) = (1.0f64, f64::INFINITY, f64::NEG_INFINITY);
+    for &(t, m, s) in pts {
+        x1 = x1.max(t);
+        y0 = y0.min(m - s);
+        y1 = y1.max(m + s);
+    }
+    if !y0.is_finite() || !y1.is_finite() {
+        (y0, y1) = (0.0, 1.0);
+    }
+    if y1 - y0 < 1e-9 {
+        y1 += 0.5;
+        y0 -= 0.5;
+    }
+    let pad = (y1 - y0) * 0.05;
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(0.0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(err)?;
+    chart
+        .configure_mesh()
+        .x_desc("trial")
+        .y_desc(y_label)
+        .label_style(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    for l in lines {
+        let mut band: Vec<(f64, f64)> = l.points.iter().map(|&(t, m, s)| (t, m + s)).collect();
+        band.extend(l.points.iter().rev().map(|&(t, m, s)| (t, m - s)));
+        chart
+            .draw_series(std::iter::once(Polygon::new(band, l.color.mix(0.18).filled())))
+            .map_err(err)?;
+        let color = l.color;
+        chart
+            .draw_series(LineSeries::new(l.points.iter().map(|&(t, m, _)| (t, m)), color.stroke_width(2)))
+            .map_err(err)?
+            .label(l.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .draw()
+        .map_err(err)?;
+    root.present().map_err(err)?;
+    Ok(())
+}
+
+fn panel(out: &Path, name: &str, title: &str, y_label: &str, lines: &[Line]) -> Result<()> {
+    let svg = out.join(format!("{name}.svg"));
+    let png = out.join(format!("{name}.png"));
+    let tmp_svg = out.join(format!(".{name}.svg.tmp"));
+    let tmp_png = out.join(format!(".{name}.png.tmp.png"));
+    draw(SVGBackend::new(&tmp_svg, (900, 560)).into_drawing_area(), title, y_label, lines)?;
+    draw(BitMapBackend::new(&tmp_png, (900, 560)).into_drawing_area(), title, y_label, lines)?;
+    for (tmp, dst) in [(tmp_svg, svg), (tmp_png, png)] {
+        std::fs::rename(&tmp, &dst).map_err(|e| anyhow!("cannot write {}: {e}", dst.display()))?;
+    }
+    Ok(())
+}
+
+/// Write `dir/report/` (comparing with `other` if given); returns the report directory.
+pub fn report(dir: &Path, other: Option<&Path>) -> Result<PathBuf> {
+    let mut runs = vec![read_run(dir)?];
+    if let Some(o) = other {
+        runs.push(read_run(o)?);
+    }
+    if runs.len() == 2 && runs[0].label == runs[1].label {
+        runs[1].label.push_str(" (2)");
+    }
+    let out = dir.join("report");
+    crate::output::create_dir(&out)?;
+    let lines = |column: &str, scale: f64| -> Vec<Line> {
+        runs.iter()
+            .enumerate()
+            .map(|(i, r)| Line {
+                label: r.label.clone(),
+                color: COLORS[i % COLORS.len()],
+                points: series(r, column, scale),
+            })
+            .collect()
+    };
+    panel(&out, "macro-steps", "Exploit macro steps", "macro steps", &lines("exploit_macro_steps", 1.0))?;
+    panel(&out, "connected-hidden-neurons", "Connected hidden neurons", "neurons", &lines("connected_hidden_neurons", 1.0))?;
+    panel(&out, "connectivity", "Connectivity", "% of sites connected", &lines("connectivity", 100.0))?;
+    for (i, r) in runs.iter().enumerate() {
+        let rates: Vec<Line> = ["mu", "tau", "psi", "omega"]
+            .iter()
+            .enumerate()
+            .map(|(j, c)| Line {
+                label: c.to_string(),
+                color: COLORS[j + 2],
+                points: series(r, c, 1.0),
+            })
+            .collect();
+        let name = if runs.len() == 1 { "rates".to_string() } else { format!("rates-{}", i + 1) };
+        panel(&out, &name, &format!("Self-adaptive rates: {}", r.label), "rate", &rates)?;
+    }
+    write_atomic(&out.join("summary.md"), summary_md(&runs).as_bytes())?;
+    Ok(out)
+}
+
+/// Table rows: title, key (a final-row column, `stability_trial` or `optimum_trial`), scale.
+const TABLE: &[(&str, &str, f64)] = &[
+    ("Stability (trial)", "stability_trial", 1.0),
+    ("Within 5% of optimum (trial)", "optimum_trial", 1.0),
+    ("Exploit macro steps", "exploit_macro_steps", 1.0),
+    ("Static macro steps", "static_macro_steps", 1.0),
+    ("Hidden neurons", "hidden_neurons", 1.0),
+    ("Connected hidden neurons", "connected_hidden_neurons", 1.0),
+    ("Connectivity (%)", "connectivity", 100.0),
+    ("Macroclassifiers", "macroclassifiers", 1.0),
+    ("mu", "mu", 1.0),
+    ("tau", "tau", 1.0),
+    ("psi", "psi", 1.0),
+    ("omega", "omega", 1.0),
+    ("Mean error", "mean_error", 1.0),
+];
+
+fn values(results: &[RepeatResult], key: &str, scale: f64) -> Vec<f64> {
+    results
+        .iter()
+        .filter_map(|r| match key {
+            "stability_trial" => r.stability_trial.map(|t| t as f64),
+            "optimum_trial" => r.optimum_trial.map(|t| t as f64),
+            col => r.final_row.and_then(|row| row.value(col)),
+        })
+        .map(|v| v * scale)
+        .collect()
+}
+
+fn fmt(v: f64) -> String {
+    if !v.is_finite() {
+        "-".into()
+    } else if v.abs() >= 100.0 {
+        format!("{v:.1}")
+    } else {
+        format!("{v:.3}")
+    }
+}
+
+fn summary_md(runs: &[Run]) -> String {
+    let mut s = String::from("# Summary\n\n");
+    for r in runs {
+        s.push_str(&format!(
+            "- **{}**: {} / {}, {} of {} repeats finished, {} trials\n",
+            r.label,
+            serde_plain(&r.config.representation),
+            r.config.environment.kind(),
+            r.results.len(),
+            r.config.repeats,
+            r.config.trials
+        ));
+    }
+    s.push_str("\nFinal values (the last metrics row of each repeat), mean and sample standard deviation across repeats; ");
+    s.push_str("trial metrics over the repeats that reached them (n).");
+    if runs.len() == 2 {
+        s.push_str(" P-value: Welch's two-tailed t-test (significant at P < 0.05).");
+    }
+    s.push_str("\n\n| Metric | System | Average | SD | n | P-value |\n|---|---|---|---|---|---|\n");
+    for (title, key, scale) in TABLE {
+        let samples: Vec<Vec<f64>> = runs.iter().map(|r| values(&r.results, key, *scale)).collect();
+        for (i, r) in runs.iter().enumerate() {
+            let m = mean_sd(&samples[i]);
+            let p = if i == 1 {
+                match welch_t_test(&samples[0], &samples[1]) {
+                    Some(w) if w.p < 1e-3 => format!("{:.2e}", w.p),
+                    Some(w) => format!("{:.3}", w.p),
+                    None => "-".into(),
+                }
+            } else {
+                String::new()
+            };
+            let metric = if i == 0 { *title } else { "" };
+            s.push_str(&format!(
+                "| {metric} | {} | {} | {} | {}/{} | {p} |\n",
+                r.label,
+                fmt(m.mean),
+                fmt(m.sd),
+                m.n,
+                r.results.len()
+            ));
+        }
+    }
+    s
+}
+
+fn serde_plain<T: serde::Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}

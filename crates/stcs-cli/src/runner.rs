@@ -1,0 +1,286 @@
+//! `stcs run` and `stcs resume`: parallel seeded repeats with progress,
+//! checkpoints every metrics interval, Ctrl-C handling and the summary.
+
+use crate::config::Config;
+use crate::engine::RunEngine;
+use crate::output::{metrics_csv, write_atomic};
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+use stcs::experiment::{mean_sd, MeanSd, MetricsRow, Progress, Repeat, RepeatSpec};
+
+/// Set by Ctrl-C: repeats checkpoint at the next trial boundary and stop.
+pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// Checkpoint format version.
+const FORMAT: u32 = 1;
+
+#[derive(Serialize, Deserialize)]
+struct Checkpoint<S> {
+    format: u32,
+    repeat: u64,
+    seed: u64,
+    elapsed_s: f64,
+    progress: Progress,
+    engine: S,
+}
+
+/// A finished repeat's outcome (`repeat-<k>/result.json`).
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct RepeatResult {
+    /// Repeat index.
+    pub repeat: u64,
+    /// The repeat's engine seed.
+    pub seed: u64,
+    /// The last metrics row.
+    pub final_row: Option<MetricsRow>,
+    /// Trial at which stability was reached.
+    pub stability_trial: Option<u64>,
+    /// Trial at which exploit macro steps first came within 5% of the optimum.
+    pub optimum_trial: Option<u64>,
+}
+
+/// What to run.
+#[derive(Debug)]
+pub struct Plan {
+    /// The run directory (exists, holds `config.toml`).
+    pub dir: PathBuf,
+    /// The validated config.
+    pub config: Config,
+    /// Repeat indices to run.
+    pub repeats: Vec<u64>,
+    /// Worker threads.
+    pub threads: Option<usize>,
+    /// Plain log lines.
+    pub quiet: bool,
+    /// Testing aid: stop each repeat after this many trials.
+    pub stop_after: Option<u64>,
+}
+
+enum End {
+    Done,
+    Stopped,
+}
+
+/// Repeat directory.
+pub fn repeat_dir(dir: &Path, k: u64) -> PathBuf {
+    dir.join(format!("repeat-{k}"))
+}
+
+/// Read and parse a checkpoint; a corrupt file is a one-line error naming it.
+fn read_checkpoint<S: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<S>> {
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+    let c: Checkpoint<S> = serde_json::from_slice(&bytes)
+        .map_err(|e| anyhow!("checkpoint {} is corrupt or truncated ({e})", path.display()))?;
+    if c.format != FORMAT {
+        bail!("checkpoint {} has format {}, expected {FORMAT}", path.display(), c.format);
+    }
+    Ok(c)
+}
+
+/// Check every existing checkpoint of the plan before any work starts, so
+/// a corrupt one fails the command without touching anything.
+pub fn precheck<E: RunEngine>(plan: &Plan) -> Result<()> {
+    for &k in &plan.repeats {
+        let path = repeat_dir(&plan.dir, k).join("checkpoint.json");
+        if path.exists() {
+            read_checkpoint::<E::State>(&path)?;
+        }
+    }
+    Ok(())
+}
+
+/// Run the plan's repeats in parallel; then write `summary.json`.
+pub fn execute<E: RunEngine>(plan: &Plan) -> Result<()> {
+    precheck::<E>(plan)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(plan.threads.unwrap_or(0))
+        .build()
+        .context("cannot start the worker threads")?;
+    let bars = (!plan.quiet && std::io::stderr().is_terminal()).then(MultiProgress::new);
+    let ends: Vec<Result<End>> = pool.install(|| {
+        plan.repeats
+            .par_iter()
+            .map(|&k| run_repeat::<E>(plan, k, bars.as_ref()))
+            .collect()
+    });
+    let mut stopped = false;
+    for end in ends {
+        stopped |= matches!(end?, End::Stopped);
+    }
+    write_summary(&plan.dir, &plan.config)?;
+    if stopped {
+        bail!(
+            "stopped before the end; checkpoints are written: continue with `stcs resume {}`",
+            plan.dir.display()
+        );
+    }
+    Ok(())
+}
+
+fn bar_for(bars: Option<&MultiProgress>, k: u64, trials: u64, done: u64) -> ProgressBar {
+    let Some(m) = bars else {
+        return ProgressBar::with_draw_target(Some(trials), ProgressDrawTarget::hidden());
+    };
+    let bar = m.add(ProgressBar::new(trials));
+    bar.set_style(
+        ProgressStyle::with_template(
+            "repeat {prefix:>2} [{bar:30}] {pos}/{len} trials {per_sec:>10} eta {eta:>4} {msg}",
+        )
+        .unwrap_or_else(|_| ProgressStyle::default_bar())
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(k.to_string());
+    bar.set_position(done);
+    bar
+}
+
+fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -> Result<End> {
+    let config = &plan.config;
+    let dir = repeat_dir(&plan.dir, k);
+    let ckpt_path = dir.join("checkpoint.json");
+    let seed = stcs::rng::repeat_seed(config.seed, k);
+    let spec = RepeatSpec::new(config.trials, config.metrics_interval, E::optimum(config));
+    let (mut repeat, elapsed0) = if ckpt_path.exists() {
+        let c: Checkpoint<E::State> = read_checkpoint(&ckpt_path)?;
+        if c.repeat != k || c.seed != seed {
+            bail!("checkpoint {} belongs to another repeat or seed", ckpt_path.display());
+        }
+        let engine = E::restore(config, c.engine)?;
+        (Repeat::resume(engine, spec, c.progress), c.elapsed_s)
+    } else {
+        crate::output::create_dir(&dir)?;
+        (Repeat::new(E::build(config, seed)?, spec), 0.0)
+    };
+    if repeat.is_done() && dir.join("result.json").exists() {
+        return Ok(End::Done);
+    }
+    let start = Instant::now();
+    let start_trial = repeat.progress().trial;
+    let elapsed = || elapsed0 + start.elapsed().as_secs_f64();
+    let bar = bar_for(bars, k, config.trials, start_trial);
+    let mut last_log = Instant::now();
+    while !repeat.is_done() {
+        let stop_here = plan.stop_after.is_some_and(|s| repeat.progress().trial >= s);
+        if INTERRUPTED.load(Ordering::Relaxed) || stop_here {
+            save_checkpoint(&ckpt_path, k, seed, elapsed(), &repeat)?;
+            write_atomic(&dir.join("metrics.csv"), metrics_csv(&repeat.progress().rows).as_bytes())?;
+            bar.abandon_with_message("stopped");
+            return Ok(End::Stopped);
+        }
+        let row = repeat.run_trial(elapsed());
+        bar.set_position(repeat.progress().trial);
+        if let Some(row) = row {
+            save_checkpoint(&ckpt_path, k, seed, row.elapsed_s, &repeat)?;
+            write_atomic(&dir.join("metrics.csv"), metrics_csv(&repeat.progress().rows).as_bytes())?;
+            bar.set_message(format!("macro steps {:.2}", row.exploit_macro_steps));
+            if bars.is_none() && (last_log.elapsed().as_secs_f64() >= 2.0 || repeat.is_done()) {
+                let done = repeat.progress().trial - start_trial;
+                let rate = done as f64 / start.elapsed().as_secs_f64().max(1e-9);
+                eprintln!(
+                    "repeat {k}: trial {}/{}, exploit macro steps {:.2}, {rate:.1} trials/s",
+                    row.trial, config.trials, row.exploit_macro_steps
+                );
+                last_log = Instant::now();
+            }
+        }
+    }
+    let (engine, progress) = (repeat.engine(), repeat.progress());
+    let pop = serde_json::to_string_pretty(&engine.population()).context("cannot serialize the population")?;
+    write_atomic(&dir.join("population.json"), pop.as_bytes())?;
+    let result = RepeatResult {
+        repeat: k,
+        seed,
+        final_row: progress.rows.last().copied(),
+        stability_trial: progress.stability_trial,
+        optimum_trial: progress.optimum_trial,
+    };
+    let json = serde_json::to_string_pretty(&result).context("cannot serialize the result")?;
+    write_atomic(&dir.join("result.json"), json.as_bytes())?;
+    bar.finish_with_message("done");
+    Ok(End::Done)
+}
+
+fn save_checkpoint<E: RunEngine>(path: &Path, k: u64, seed: u64, elapsed_s: f64, repeat: &Repeat<E>) -> Result<()> {
+    #[derive(Serialize)]
+    struct Out<'a, S> {
+        format: u32,
+        repeat: u64,
+        seed: u64,
+        elapsed_s: f64,
+        progress: &'a Progress,
+        engine: &'a S,
+    }
+    let out = Out {
+        format: FORMAT,
+        repeat: k,
+        seed,
+        elapsed_s,
+        progress: repeat.progress(),
+        engine: repeat.engine().save(),
+    };
+    let json = serde_json::to_vec(&out).context("cannot serialize the checkpoint")?;
+    write_atomic(path, &json)
+}
+
+/// The results of every finished repeat in a run directory.
+pub fn collect_results(dir: &Path, config: &Config) -> Result<Vec<RepeatResult>> {
+    let mut out = Vec::new();
+    for k in 0..config.repeats {
+        let path = repeat_dir(dir, k).join("result.json");
+        if path.exists() {
+            let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+            let r: RepeatResult = serde_json::from_str(&text)
+                .map_err(|e| anyhow!("{} is corrupt ({e})", path.display()))?;
+            out.push(r);
+        }
+    }
+    Ok(out)
+}
+
+/// Mean and sd across repeats of each final metric, stability and optimum trials.
+pub fn across(results: &[RepeatResult]) -> Vec<(String, MeanSd)> {
+    let mut out = Vec::new();
+    for col in stcs::experiment::METRICS_COLUMNS.iter().filter(|c| **c != "trial") {
+        let v: Vec<f64> = results
+            .iter()
+            .filter_map(|r| r.final_row.and_then(|row| row.value(col)))
+            .collect();
+        out.push((col.to_string(), mean_sd(&v)));
+    }
+    let st: Vec<f64> = results.iter().filter_map(|r| r.stability_trial.map(|t| t as f64)).collect();
+    out.push(("stability_trial".into(), mean_sd(&st)));
+    let op: Vec<f64> = results.iter().filter_map(|r| r.optimum_trial.map(|t| t as f64)).collect();
+    out.push(("optimum_trial".into(), mean_sd(&op)));
+    out
+}
+
+/// Write `summary.json` from the finished repeats on disk.
+pub fn write_summary(dir: &Path, config: &Config) -> Result<()> {
+    let results = collect_results(dir, config)?;
+    let stats: serde_json::Map<String, serde_json::Value> = across(&results)
+        .into_iter()
+        .map(|(k, s)| {
+            let num = |v: f64| if v.is_finite() { serde_json::json!(v) } else { serde_json::Value::Null };
+            (k, serde_json::json!({ "n": s.n, "mean": num(s.mean), "sd": num(s.sd) }))
+        })
+        .collect();
+    let summary = serde_json::json!({
+        "repeats_expected": config.repeats,
+        "repeats_finished": results.len(),
+        "optimum": crate::with_engine!(config, optimum_of(config)),
+        "repeats": results,
+        "across_repeats": stats,
+    });
+    let text = serde_json::to_string_pretty(&summary).context("cannot serialize the summary")?;
+    write_atomic(&dir.join("summary.json"), text.as_bytes())
+}
+
+fn optimum_of<E: RunEngine>(config: &Config) -> Option<stcs::env::Optimum> {
+    E::optimum(config)
+}

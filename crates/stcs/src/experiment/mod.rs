@@ -32,8 +32,9 @@
 mod repeat;
 mod stats;
 
+pub use crate::lcs::PopulationSummary;
+pub use crate::tcs::TrialMode;
 pub use repeat::{
-    Engine, MetricsRow, PopulationSummary, Progress, Repeat, RepeatSpec, TrialMode, TrialStats,
-    METRICS_COLUMNS,
+    has_static_start, Engine, MetricsRow, Progress, Repeat, RepeatSpec, TrialStats, METRICS_COLUMNS,
 };
 pub use stats::{mean_sd, welch_t_test, MeanSd, WelchTest};

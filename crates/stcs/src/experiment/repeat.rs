@@ -1,18 +1,10 @@
 //! One repeat of an experiment: the trial schedule and its metrics.
 
-use crate::env::Optimum;
+use crate::env::{Environment, Optimum};
+use crate::lcs::PopulationSummary;
+use crate::net::Network;
+use crate::tcs::{Tcs, TcsError, TrialMode};
 use serde::{Deserialize, Serialize};
-
-/// How a trial is run.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum TrialMode {
-    /// Learn: roulette action selection, updates and the GA.
-    Explore,
-    /// Measure: greedy action selection, no GA.
-    Exploit,
-    /// Measure from the environment's fixed start; never changes the population.
-    Static,
-}
 
 /// What one trial produced, as the experiment loop needs it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -25,43 +17,49 @@ pub struct TrialStats {
     pub action_switches: u64,
 }
 
-/// Population-level statistics at one moment. Means over classifiers are
-/// weighted by numerosity.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct PopulationSummary {
-    /// Distinct classifiers.
-    pub macroclassifiers: usize,
-    /// Summed numerosity.
-    pub numerosity: usize,
-    /// Mean hidden neurons.
-    pub hidden_neurons: f64,
-    /// Mean connected hidden neurons.
-    pub connected_hidden_neurons: f64,
-    /// Mean fraction of connection sites that hold a connection.
-    pub connectivity: f64,
-    /// Mean self-adaptive rate `mu`.
-    pub mu: f64,
-    /// Mean self-adaptive rate `tau`.
-    pub tau: f64,
-    /// Mean self-adaptive rate `psi`.
-    pub psi: f64,
-    /// Mean self-adaptive rate `omega`.
-    pub omega: f64,
-    /// Mean prediction error.
-    pub mean_error: f64,
-}
-
 /// What the experiment loop needs from a classifier system bound to an
 /// environment. Implementations are deterministic given their seeded state.
 pub trait Engine {
+    /// Why a trial could not run.
+    type Error;
+
     /// Run one whole trial in `mode`.
-    fn run_trial(&mut self, mode: TrialMode) -> TrialStats;
+    fn run_trial(&mut self, mode: TrialMode) -> Result<TrialStats, Self::Error>;
 
     /// Whether the environment has a static start (stability trials).
     fn has_static_start(&self) -> bool;
 
     /// Population statistics now.
     fn summary(&self) -> PopulationSummary;
+}
+
+impl<N: Network, E: Environment> Engine for Tcs<N, E> {
+    type Error = TcsError;
+
+    fn run_trial(&mut self, mode: TrialMode) -> Result<TrialStats, TcsError> {
+        let r = self.trial(mode, false)?;
+        Ok(TrialStats {
+            macro_steps: r.macro_steps as u64,
+            agent_steps: r.agent_steps as u64,
+            action_switches: r.action_switches as u64,
+        })
+    }
+
+    fn has_static_start(&self) -> bool {
+        has_static_start(self.env())
+    }
+
+    fn summary(&self) -> PopulationSummary {
+        self.population().summary()
+    }
+}
+
+/// Whether `env` has a static start, asked of a clone so that neither the
+/// environment nor any engine generator is disturbed.
+pub fn has_static_start<E: Environment>(env: &E) -> bool {
+    let mut probe = env.clone();
+    let mut obs = vec![0.0; env.state_dim()];
+    probe.reset_static(&mut crate::rng::rng_from_seed(0), &mut obs)
 }
 
 /// The metrics CSV columns, in order (the fields of [`MetricsRow`]).
@@ -103,7 +101,7 @@ pub struct MetricsRow {
     /// Distinct classifiers.
     pub macroclassifiers: usize,
     /// Summed numerosity.
-    pub numerosity: usize,
+    pub numerosity: u64,
     /// Mean hidden neurons (numerosity-weighted).
     pub hidden_neurons: f64,
     /// Mean connected hidden neurons.
@@ -284,31 +282,35 @@ impl<E: Engine> Repeat<E> {
     /// Returns the metrics row if this trial closed a metrics window;
     /// `elapsed_s` is the wall time the caller measured, stored in that row.
     /// Does nothing and returns `None` once the repeat is done.
-    pub fn run_trial(&mut self, elapsed_s: f64) -> Option<MetricsRow> {
+    ///
+    /// # Errors
+    /// The engine's error; the repeat is then unchanged since the last
+    /// completed trial only if the engine's failure left it so.
+    pub fn run_trial(&mut self, elapsed_s: f64) -> Result<Option<MetricsRow>, E::Error> {
         if self.is_done() {
-            return None;
+            return Ok(None);
         }
         let trial = self.progress.trial + 1;
         let explore = trial % 2 == 1;
         if explore {
-            self.engine.run_trial(TrialMode::Explore);
+            self.engine.run_trial(TrialMode::Explore)?;
         } else {
-            let s = self.engine.run_trial(TrialMode::Exploit);
+            let s = self.engine.run_trial(TrialMode::Exploit)?;
             let w = &mut self.progress.window;
             w.exploit_trials += 1;
             w.exploit_macro += s.macro_steps;
             w.exploit_agent += s.agent_steps;
             w.switches += s.action_switches;
             if self.engine.has_static_start() {
-                let st = self.engine.run_trial(TrialMode::Static);
+                let st = self.engine.run_trial(TrialMode::Static)?;
                 self.record_static(trial, st);
             }
         }
         self.progress.trial = trial;
         if trial % self.spec.metrics_interval == 0 || trial == self.spec.trials {
-            Some(self.close_window(elapsed_s))
+            Ok(Some(self.close_window(elapsed_s)))
         } else {
-            None
+            Ok(None)
         }
     }
 
@@ -392,7 +394,8 @@ mod tests {
     }
 
     impl Engine for Script {
-        fn run_trial(&mut self, mode: TrialMode) -> TrialStats {
+        type Error = std::convert::Infallible;
+        fn run_trial(&mut self, mode: TrialMode) -> Result<TrialStats, Self::Error> {
             self.modes.push(mode);
             let n = self.modes.iter().filter(|&&m| m == mode).count() - 1;
             let m = match mode {
@@ -400,11 +403,11 @@ mod tests {
                 TrialMode::Exploit => self.exploit.get(n).copied().unwrap_or(1),
                 TrialMode::Static => self.statics.get(n).copied().unwrap_or(1),
             };
-            TrialStats {
+            Ok(TrialStats {
                 macro_steps: m,
                 agent_steps: 10 * m,
                 action_switches: 1,
-            }
+            })
         }
         fn has_static_start(&self) -> bool {
             self.has_static
@@ -440,7 +443,7 @@ mod tests {
     fn schedule_alternates_and_adds_static_after_exploit() {
         let mut r = Repeat::new(script(vec![], vec![], true), RepeatSpec::new(4, 2, None));
         while !r.is_done() {
-            r.run_trial(0.0);
+            r.run_trial(0.0).unwrap();
         }
         use TrialMode::*;
         assert_eq!(
@@ -456,7 +459,7 @@ mod tests {
             script(vec![2, 4, 10, 20], vec![3, 5, 1, 1], true),
             RepeatSpec::new(8, 4, None),
         );
-        let rows: Vec<_> = (0..8).filter_map(|_| r.run_trial(1.5)).collect();
+        let rows: Vec<_> = (0..8).filter_map(|_| r.run_trial(1.5).unwrap()).collect();
         assert_eq!(rows.len(), 2);
         assert_eq!(rows[0].trial, 4);
         assert_eq!(rows[0].exploit_macro_steps, 3.0);
@@ -472,7 +475,10 @@ mod tests {
     #[test]
     fn no_static_start_gives_empty_static_columns() {
         let mut r = Repeat::new(script(vec![], vec![], false), RepeatSpec::new(4, 2, None));
-        let row = (0..4).filter_map(|_| r.run_trial(0.0)).last().unwrap();
+        let row = (0..4)
+            .filter_map(|_| r.run_trial(0.0).unwrap())
+            .last()
+            .unwrap();
         assert_eq!(row.static_macro_steps, None);
         assert_eq!(row.value("static_macro_steps"), None);
         assert_eq!(r.progress().stability_trial, None);
@@ -486,7 +492,7 @@ mod tests {
         spec.stability_run = 5;
         let mut r = Repeat::new(script(vec![], statics, true), spec);
         while !r.is_done() {
-            r.run_trial(0.0);
+            r.run_trial(0.0).unwrap();
         }
         // Static trial 9 (after exploit trial 18) completes the run of 5.
         assert_eq!(r.progress().stability_trial, Some(18));
@@ -499,7 +505,7 @@ mod tests {
             RepeatSpec::new(200, 10, Some(optimum(1.0, None))),
         );
         while !r.is_done() {
-            r.run_trial(0.0);
+            r.run_trial(0.0).unwrap();
         }
         assert_eq!(r.progress().stability_trial, None);
     }
@@ -512,7 +518,7 @@ mod tests {
             script(exploit, vec![], false),
             RepeatSpec::new(16, 4, Some(optimum(2.0, None))),
         );
-        let rows: Vec<_> = (0..16).filter_map(|_| r.run_trial(0.0)).collect();
+        let rows: Vec<_> = (0..16).filter_map(|_| r.run_trial(0.0).unwrap()).collect();
         assert_eq!(
             rows.iter()
                 .map(|r| r.exploit_macro_steps)
@@ -525,7 +531,7 @@ mod tests {
     #[test]
     fn a_last_partial_window_still_gives_a_row() {
         let mut r = Repeat::new(script(vec![], vec![], false), RepeatSpec::new(5, 4, None));
-        let rows: Vec<_> = (0..10).filter_map(|_| r.run_trial(0.0)).collect();
+        let rows: Vec<_> = (0..10).filter_map(|_| r.run_trial(0.0).unwrap()).collect();
         assert_eq!(rows.iter().map(|r| r.trial).collect::<Vec<_>>(), vec![4, 5]);
     }
 
@@ -536,18 +542,18 @@ mod tests {
         let spec = RepeatSpec::new(100, 10, Some(optimum(1.5, Some(1.0))));
         let mut full = Repeat::new(script(exploit.clone(), statics.clone(), true), spec.clone());
         while !full.is_done() {
-            full.run_trial(0.0);
+            full.run_trial(0.0).unwrap();
         }
         let mut half = Repeat::new(script(exploit, statics, true), spec.clone());
         for _ in 0..37 {
-            half.run_trial(0.0);
+            half.run_trial(0.0).unwrap();
         }
         let (engine, progress) = half.into_parts();
         let json = serde_json::to_string(&progress).unwrap();
         let progress: Progress = serde_json::from_str(&json).unwrap();
         let mut resumed = Repeat::resume(engine, spec, progress);
         while !resumed.is_done() {
-            resumed.run_trial(0.0);
+            resumed.run_trial(0.0).unwrap();
         }
         assert_eq!(resumed.progress(), full.progress());
     }

@@ -105,7 +105,12 @@ pub struct TraceArgs {
     #[arg(long = "set", value_name = "KEY=VALUE")]
     pub set: Vec<String>,
     /// The true start state, comma-separated.
-    #[arg(long, value_delimiter = ',', allow_hyphen_values = true, required = true)]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        allow_hyphen_values = true,
+        required = true
+    )]
     pub start: Vec<f64>,
     /// Actions to take, comma-separated integers.
     #[arg(long, value_delimiter = ',', required = true)]

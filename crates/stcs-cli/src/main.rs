@@ -43,9 +43,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::ShowConfig(a) => print!("{}", load(&a, Overrides::default())?.to_toml()?),
         Command::Optimal(a) => {
             let c = load(&a, Overrides::default())?;
-            match with_engine!(c, optimum_for(&c)) {
+            match with_engine!(c, optimum_for(&c))? {
                 Some(o) => {
-                    println!("environment: {}  t_drop: {}", c.environment.kind(), c.engine.t_drop);
+                    println!(
+                        "environment: {}  t_drop: {}",
+                        c.environment.kind(),
+                        c.engine.t_drop
+                    );
                     println!("optimal agent steps: {:.3}", o.agent_steps);
                     println!("optimal macro steps: {:.3}", o.macro_steps);
                     if let (Some(m), Some(s)) = (o.static_macro_steps, o.static_agent_steps) {
@@ -53,7 +57,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                     }
                     println!("method: {}", o.method);
                 }
-                None => bail!("environment `{}` has no optimum estimate", c.environment.kind()),
+                None => bail!(
+                    "environment `{}` has no optimum estimate",
+                    c.environment.kind()
+                ),
             }
         }
         Command::Run(a) => run_cmd(a)?,
@@ -66,6 +73,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 threads: a.threads,
                 quiet: a.quiet,
                 stop_after: None,
+                optimum: None,
             };
             start(&plan)?;
             eprintln!("finished: {}", a.dir.display());
@@ -79,7 +87,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn optimum_for<E: engine::RunEngine>(c: &config::Config) -> Option<stcs::env::Optimum> {
+fn optimum_for<E: engine::RunEngine>(c: &config::Config) -> Result<Option<stcs::env::Optimum>> {
     E::optimum(c)
 }
 
@@ -89,16 +97,15 @@ fn load(a: &ConfigArgs, mut o: Overrides) -> Result<config::Config> {
 }
 
 fn start(plan: &runner::Plan) -> Result<()> {
-    if engine::STAND_IN {
-        eprintln!("note: the classifier-system engine has not landed yet; repeats run a stand-in simulator");
-    }
     ctrlc::set_handler(|| runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed))
         .context("cannot install the Ctrl-C handler")?;
     with_engine!(plan.config, execute_plan(plan))
 }
 
 fn execute_plan<E: engine::RunEngine>(plan: &runner::Plan) -> Result<()> {
-    runner::execute::<E>(plan)
+    let mut plan = plan.clone();
+    plan.optimum = E::optimum(&plan.config)?;
+    runner::execute::<E>(&plan)
 }
 
 fn run_cmd(a: RunArgs) -> Result<()> {
@@ -112,25 +119,38 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     let config = config::load(&source, &overrides)?;
     if let Some(k) = a.repeat_index {
         if k >= config.repeats {
-            bail!("--repeat-index {k} is out of range: the config has {} repeats (0..{})", config.repeats, config.repeats);
+            bail!(
+                "--repeat-index {k} is out of range: the config has {} repeats (0..{})",
+                config.repeats,
+                config.repeats
+            );
         }
     }
     if a.threads == Some(0) {
         bail!("--threads 0 is out of range: must be at least 1");
     }
-    let dir = a.out.clone().unwrap_or_else(|| output::default_run_dir(&source.name));
+    let dir = a
+        .out
+        .clone()
+        .unwrap_or_else(|| output::default_run_dir(&source.name));
     let text = config.to_toml()?;
     let config_path = dir.join("config.toml");
     if dir.exists() {
         if !dir.is_dir() {
-            bail!("output path {} exists and is not a directory", dir.display());
+            bail!(
+                "output path {} exists and is not a directory",
+                dir.display()
+            );
         }
         let existing = std::fs::read_to_string(&config_path).ok();
         match (&existing, a.repeat_index) {
             (Some(t), Some(_)) if *t == text => {}
             (Some(_), Some(_)) => bail!("{} holds a run with a different config", dir.display()),
             (None, _) if is_empty_dir(&dir) => {}
-            _ => bail!("output directory {} already exists (use `stcs resume` to continue a run)", dir.display()),
+            _ => bail!(
+                "output directory {} already exists (use `stcs resume` to continue a run)",
+                dir.display()
+            ),
         }
     }
     output::create_dir(&dir)?;
@@ -145,6 +165,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         threads: a.threads,
         quiet: a.quiet,
         stop_after: a.stop_after_trials,
+        optimum: None,
     };
     start(&plan)?;
     eprintln!("finished: {}", dir.display());
@@ -152,5 +173,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
 }
 
 fn is_empty_dir(dir: &std::path::Path) -> bool {
-    std::fs::read_dir(dir).map(|mut d| d.next().is_none()).unwrap_or(false)
+    std::fs::read_dir(dir)
+        .map(|mut d| d.next().is_none())
+        .unwrap_or(false)
 }

@@ -1,17 +1,26 @@
 //! Files: atomic writes, the metrics CSV, run-directory names.
 
 use anyhow::{anyhow, bail, Context, Result};
+use stcs::experiment::{MetricsRow, METRICS_COLUMNS};
 use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use stcs::experiment::{MetricsRow, METRICS_COLUMNS};
 
 /// Write `bytes` to `path` atomically: a temporary file in the same
 /// directory, flushed, then renamed over `path`.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| anyhow!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(".{}.tmp-{}", name.to_string_lossy(), std::process::id()));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| anyhow!("{} is not a file path", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let result = (|| {
         let mut f = fs::File::create(&tmp)?;
         f.write_all(bytes)?;
@@ -27,7 +36,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 /// Create a directory (and parents), failing clearly if a file is in the way.
 pub fn create_dir(dir: &Path) -> Result<()> {
     if dir.exists() && !dir.is_dir() {
-        bail!("output path {} exists and is not a directory", dir.display());
+        bail!(
+            "output path {} exists and is not a directory",
+            dir.display()
+        );
     }
     fs::create_dir_all(dir).with_context(|| format!("cannot create directory {}", dir.display()))
 }
@@ -69,12 +81,16 @@ pub fn metrics_csv(rows: &[MetricsRow]) -> String {
 /// Read a metrics CSV back: the header and the rows as named values
 /// (`None` for empty cells).
 pub fn read_metrics(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
-    let text = fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text =
+        fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
     let expected = METRICS_COLUMNS.join(",");
     if !header.starts_with(&expected) {
-        bail!("{}: unexpected header (expected it to start with `{expected}`)", path.display());
+        bail!(
+            "{}: unexpected header (expected it to start with `{expected}`)",
+            path.display()
+        );
     }
     lines
         .enumerate()
@@ -86,7 +102,11 @@ pub fn read_metrics(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
                         Ok(None)
                     } else {
                         cell.parse::<f64>().map(Some).map_err(|_| {
-                            anyhow!("{} line {}: `{cell}` is not a number", path.display(), i + 2)
+                            anyhow!(
+                                "{} line {}: `{cell}` is not a number",
+                                path.display(),
+                                i + 2
+                            )
                         })
                     }
                 })
@@ -118,7 +138,12 @@ pub fn utc_timestamp(secs: u64) -> String {
     let d = doy - (153 * mp + 2) / 5 + 1;
     let m = if mp < 10 { mp + 3 } else { mp - 9 };
     let y = yoe + era * 400 + i64::from(m <= 2);
-    format!("{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z", rem / 3600, rem / 60 % 60, rem % 60)
+    format!(
+        "{y:04}{m:02}{d:02}T{:02}{:02}{:02}Z",
+        rem / 3600,
+        rem / 60 % 60,
+        rem % 60
+    )
 }
 
 #[cfg(test)]

@@ -12,9 +12,9 @@ use crate::runner::{collect_results, repeat_dir, RepeatResult};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
+use stcs::experiment::{mean_sd, welch_t_test, METRICS_COLUMNS};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use stcs::experiment::{mean_sd, welch_t_test, METRICS_COLUMNS};
 
 /// One run directory, read back.
 struct Run {
@@ -90,7 +90,12 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(0x17, 0xbe, 0xcf),
 ];
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, Shift>, title: &str, y_label: &str, lines: &[Line]) -> Result<()>
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, Shift>,
+    title: &str,
+    y_label: &str,
+    lines: &[Line],
+) -> Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -129,14 +134,22 @@ where
         let mut band: Vec<(f64, f64)> = l.points.iter().map(|&(t, m, s)| (t, m + s)).collect();
         band.extend(l.points.iter().rev().map(|&(t, m, s)| (t, m - s)));
         chart
-            .draw_series(std::iter::once(Polygon::new(band, l.color.mix(0.18).filled())))
+            .draw_series(std::iter::once(Polygon::new(
+                band,
+                l.color.mix(0.18).filled(),
+            )))
             .map_err(err)?;
         let color = l.color;
         chart
-            .draw_series(LineSeries::new(l.points.iter().map(|&(t, m, _)| (t, m)), color.stroke_width(2)))
+            .draw_series(LineSeries::new(
+                l.points.iter().map(|&(t, m, _)| (t, m)),
+                color.stroke_width(2),
+            ))
             .map_err(err)?
             .label(l.label.clone())
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
     }
     chart
         .configure_series_labels()
@@ -154,8 +167,18 @@ fn panel(out: &Path, name: &str, title: &str, y_label: &str, lines: &[Line]) -> 
     let png = out.join(format!("{name}.png"));
     let tmp_svg = out.join(format!(".{name}.svg.tmp"));
     let tmp_png = out.join(format!(".{name}.png.tmp.png"));
-    draw(SVGBackend::new(&tmp_svg, (900, 560)).into_drawing_area(), title, y_label, lines)?;
-    draw(BitMapBackend::new(&tmp_png, (900, 560)).into_drawing_area(), title, y_label, lines)?;
+    draw(
+        SVGBackend::new(&tmp_svg, (900, 560)).into_drawing_area(),
+        title,
+        y_label,
+        lines,
+    )?;
+    draw(
+        BitMapBackend::new(&tmp_png, (900, 560)).into_drawing_area(),
+        title,
+        y_label,
+        lines,
+    )?;
     for (tmp, dst) in [(tmp_svg, svg), (tmp_png, png)] {
         std::fs::rename(&tmp, &dst).map_err(|e| anyhow!("cannot write {}: {e}", dst.display()))?;
     }
@@ -183,9 +206,27 @@ pub fn report(dir: &Path, other: Option<&Path>) -> Result<PathBuf> {
             })
             .collect()
     };
-    panel(&out, "macro-steps", "Exploit macro steps", "macro steps", &lines("exploit_macro_steps", 1.0))?;
-    panel(&out, "connected-hidden-neurons", "Connected hidden neurons", "neurons", &lines("connected_hidden_neurons", 1.0))?;
-    panel(&out, "connectivity", "Connectivity", "% of sites connected", &lines("connectivity", 100.0))?;
+    panel(
+        &out,
+        "macro-steps",
+        "Exploit macro steps",
+        "macro steps",
+        &lines("exploit_macro_steps", 1.0),
+    )?;
+    panel(
+        &out,
+        "connected-hidden-neurons",
+        "Connected hidden neurons",
+        "neurons",
+        &lines("connected_hidden_neurons", 1.0),
+    )?;
+    panel(
+        &out,
+        "connectivity",
+        "Connectivity",
+        "% of sites connected",
+        &lines("connectivity", 100.0),
+    )?;
     for (i, r) in runs.iter().enumerate() {
         let rates: Vec<Line> = ["mu", "tau", "psi", "omega"]
             .iter()
@@ -196,8 +237,18 @@ pub fn report(dir: &Path, other: Option<&Path>) -> Result<PathBuf> {
                 points: series(r, c, 1.0),
             })
             .collect();
-        let name = if runs.len() == 1 { "rates".to_string() } else { format!("rates-{}", i + 1) };
-        panel(&out, &name, &format!("Self-adaptive rates: {}", r.label), "rate", &rates)?;
+        let name = if runs.len() == 1 {
+            "rates".to_string()
+        } else {
+            format!("rates-{}", i + 1)
+        };
+        panel(
+            &out,
+            &name,
+            &format!("Self-adaptive rates: {}", r.label),
+            "rate",
+            &rates,
+        )?;
     }
     write_atomic(&out.join("summary.md"), summary_md(&runs).as_bytes())?;
     Ok(out)
@@ -262,7 +313,10 @@ fn summary_md(runs: &[Run]) -> String {
     }
     s.push_str("\n\n| Metric | System | Average | SD | n | P-value |\n|---|---|---|---|---|---|\n");
     for (title, key, scale) in TABLE {
-        let samples: Vec<Vec<f64>> = runs.iter().map(|r| values(&r.results, key, *scale)).collect();
+        let samples: Vec<Vec<f64>> = runs
+            .iter()
+            .map(|r| values(&r.results, key, *scale))
+            .collect();
         for (i, r) in runs.iter().enumerate() {
             let m = mean_sd(&samples[i]);
             let p = if i == 1 {

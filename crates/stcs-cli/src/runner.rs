@@ -8,11 +8,11 @@ use anyhow::{anyhow, bail, Context, Result};
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use stcs::experiment::{mean_sd, MeanSd, MetricsRow, Progress, Repeat, RepeatSpec};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
-use stcs::experiment::{mean_sd, MeanSd, MetricsRow, Progress, Repeat, RepeatSpec};
 
 /// Set by Ctrl-C: repeats checkpoint at the next trial boundary and stop.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -46,7 +46,7 @@ pub struct RepeatResult {
 }
 
 /// What to run.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Plan {
     /// The run directory (exists, holds `config.toml`).
     pub dir: PathBuf,
@@ -60,6 +60,8 @@ pub struct Plan {
     pub quiet: bool,
     /// Testing aid: stop each repeat after this many trials.
     pub stop_after: Option<u64>,
+    /// The environment's optimum (computed once per run).
+    pub optimum: Option<stcs::env::Optimum>,
 }
 
 enum End {
@@ -74,11 +76,20 @@ pub fn repeat_dir(dir: &Path, k: u64) -> PathBuf {
 
 /// Read and parse a checkpoint; a corrupt file is a one-line error naming it.
 fn read_checkpoint<S: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<S>> {
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read checkpoint {}", path.display()))?;
-    let c: Checkpoint<S> = serde_json::from_slice(&bytes)
-        .map_err(|e| anyhow!("checkpoint {} is corrupt or truncated ({e})", path.display()))?;
+    let bytes = std::fs::read(path)
+        .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
+    let c: Checkpoint<S> = serde_json::from_slice(&bytes).map_err(|e| {
+        anyhow!(
+            "checkpoint {} is corrupt or truncated ({e})",
+            path.display()
+        )
+    })?;
     if c.format != FORMAT {
-        bail!("checkpoint {} has format {}, expected {FORMAT}", path.display(), c.format);
+        bail!(
+            "checkpoint {} has format {}, expected {FORMAT}",
+            path.display(),
+            c.format
+        );
     }
     Ok(c)
 }
@@ -113,7 +124,7 @@ pub fn execute<E: RunEngine>(plan: &Plan) -> Result<()> {
     for end in ends {
         stopped |= matches!(end?, End::Stopped);
     }
-    write_summary(&plan.dir, &plan.config)?;
+    write_summary(&plan.dir, &plan.config, plan.optimum.as_ref())?;
     if stopped {
         bail!(
             "stopped before the end; checkpoints are written: continue with `stcs resume {}`",
@@ -145,11 +156,14 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     let dir = repeat_dir(&plan.dir, k);
     let ckpt_path = dir.join("checkpoint.json");
     let seed = stcs::rng::repeat_seed(config.seed, k);
-    let spec = RepeatSpec::new(config.trials, config.metrics_interval, E::optimum(config));
+    let spec = RepeatSpec::new(config.trials, config.metrics_interval, plan.optimum.clone());
     let (mut repeat, elapsed0) = if ckpt_path.exists() {
         let c: Checkpoint<E::State> = read_checkpoint(&ckpt_path)?;
         if c.repeat != k || c.seed != seed {
-            bail!("checkpoint {} belongs to another repeat or seed", ckpt_path.display());
+            bail!(
+                "checkpoint {} belongs to another repeat or seed",
+                ckpt_path.display()
+            );
         }
         let engine = E::restore(config, c.engine)?;
         (Repeat::resume(engine, spec, c.progress), c.elapsed_s)
@@ -166,18 +180,28 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     let bar = bar_for(bars, k, config.trials, start_trial);
     let mut last_log = Instant::now();
     while !repeat.is_done() {
-        let stop_here = plan.stop_after.is_some_and(|s| repeat.progress().trial >= s);
+        let stop_here = plan
+            .stop_after
+            .is_some_and(|s| repeat.progress().trial >= s);
         if INTERRUPTED.load(Ordering::Relaxed) || stop_here {
             save_checkpoint(&ckpt_path, k, seed, elapsed(), &repeat)?;
-            write_atomic(&dir.join("metrics.csv"), metrics_csv(&repeat.progress().rows).as_bytes())?;
+            write_atomic(
+                &dir.join("metrics.csv"),
+                metrics_csv(&repeat.progress().rows).as_bytes(),
+            )?;
             bar.abandon_with_message("stopped");
             return Ok(End::Stopped);
         }
-        let row = repeat.run_trial(elapsed());
+        let row = repeat
+            .run_trial(elapsed())
+            .map_err(|e| anyhow!("repeat {k}: {e}"))?;
         bar.set_position(repeat.progress().trial);
         if let Some(row) = row {
             save_checkpoint(&ckpt_path, k, seed, row.elapsed_s, &repeat)?;
-            write_atomic(&dir.join("metrics.csv"), metrics_csv(&repeat.progress().rows).as_bytes())?;
+            write_atomic(
+                &dir.join("metrics.csv"),
+                metrics_csv(&repeat.progress().rows).as_bytes(),
+            )?;
             bar.set_message(format!("macro steps {:.2}", row.exploit_macro_steps));
             if bars.is_none() && (last_log.elapsed().as_secs_f64() >= 2.0 || repeat.is_done()) {
                 let done = repeat.progress().trial - start_trial;
@@ -191,7 +215,8 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         }
     }
     let (engine, progress) = (repeat.engine(), repeat.progress());
-    let pop = serde_json::to_string_pretty(&engine.population()).context("cannot serialize the population")?;
+    let pop = serde_json::to_string_pretty(&engine.population()?)
+        .context("cannot serialize the population")?;
     write_atomic(&dir.join("population.json"), pop.as_bytes())?;
     let result = RepeatResult {
         repeat: k,
@@ -206,7 +231,13 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     Ok(End::Done)
 }
 
-fn save_checkpoint<E: RunEngine>(path: &Path, k: u64, seed: u64, elapsed_s: f64, repeat: &Repeat<E>) -> Result<()> {
+fn save_checkpoint<E: RunEngine>(
+    path: &Path,
+    k: u64,
+    seed: u64,
+    elapsed_s: f64,
+    repeat: &Repeat<E>,
+) -> Result<()> {
     #[derive(Serialize)]
     struct Out<'a, S> {
         format: u32,
@@ -222,7 +253,7 @@ fn save_checkpoint<E: RunEngine>(path: &Path, k: u64, seed: u64, elapsed_s: f64,
         seed,
         elapsed_s,
         progress: repeat.progress(),
-        engine: repeat.engine().save(),
+        engine: &repeat.engine().save(),
     };
     let json = serde_json::to_vec(&out).context("cannot serialize the checkpoint")?;
     write_atomic(path, &json)
@@ -234,7 +265,8 @@ pub fn collect_results(dir: &Path, config: &Config) -> Result<Vec<RepeatResult>>
     for k in 0..config.repeats {
         let path = repeat_dir(dir, k).join("result.json");
         if path.exists() {
-            let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+            let text = std::fs::read_to_string(&path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
             let r: RepeatResult = serde_json::from_str(&text)
                 .map_err(|e| anyhow!("{} is corrupt ({e})", path.display()))?;
             out.push(r);
@@ -246,41 +278,59 @@ pub fn collect_results(dir: &Path, config: &Config) -> Result<Vec<RepeatResult>>
 /// Mean and sd across repeats of each final metric, stability and optimum trials.
 pub fn across(results: &[RepeatResult]) -> Vec<(String, MeanSd)> {
     let mut out = Vec::new();
-    for col in stcs::experiment::METRICS_COLUMNS.iter().filter(|c| **c != "trial") {
+    for col in stcs::experiment::METRICS_COLUMNS
+        .iter()
+        .filter(|c| **c != "trial")
+    {
         let v: Vec<f64> = results
             .iter()
             .filter_map(|r| r.final_row.and_then(|row| row.value(col)))
             .collect();
         out.push((col.to_string(), mean_sd(&v)));
     }
-    let st: Vec<f64> = results.iter().filter_map(|r| r.stability_trial.map(|t| t as f64)).collect();
+    let st: Vec<f64> = results
+        .iter()
+        .filter_map(|r| r.stability_trial.map(|t| t as f64))
+        .collect();
     out.push(("stability_trial".into(), mean_sd(&st)));
-    let op: Vec<f64> = results.iter().filter_map(|r| r.optimum_trial.map(|t| t as f64)).collect();
+    let op: Vec<f64> = results
+        .iter()
+        .filter_map(|r| r.optimum_trial.map(|t| t as f64))
+        .collect();
     out.push(("optimum_trial".into(), mean_sd(&op)));
     out
 }
 
 /// Write `summary.json` from the finished repeats on disk.
-pub fn write_summary(dir: &Path, config: &Config) -> Result<()> {
+pub fn write_summary(
+    dir: &Path,
+    config: &Config,
+    optimum: Option<&stcs::env::Optimum>,
+) -> Result<()> {
     let results = collect_results(dir, config)?;
     let stats: serde_json::Map<String, serde_json::Value> = across(&results)
         .into_iter()
         .map(|(k, s)| {
-            let num = |v: f64| if v.is_finite() { serde_json::json!(v) } else { serde_json::Value::Null };
-            (k, serde_json::json!({ "n": s.n, "mean": num(s.mean), "sd": num(s.sd) }))
+            let num = |v: f64| {
+                if v.is_finite() {
+                    serde_json::json!(v)
+                } else {
+                    serde_json::Value::Null
+                }
+            };
+            (
+                k,
+                serde_json::json!({ "n": s.n, "mean": num(s.mean), "sd": num(s.sd) }),
+            )
         })
         .collect();
     let summary = serde_json::json!({
         "repeats_expected": config.repeats,
         "repeats_finished": results.len(),
-        "optimum": crate::with_engine!(config, optimum_of(config)),
+        "optimum": optimum,
         "repeats": results,
         "across_repeats": stats,
     });
     let text = serde_json::to_string_pretty(&summary).context("cannot serialize the summary")?;
     write_atomic(&dir.join("summary.json"), text.as_bytes())
-}
-
-fn optimum_of<E: RunEngine>(config: &Config) -> Option<stcs::env::Optimum> {
-    E::optimum(config)
 }

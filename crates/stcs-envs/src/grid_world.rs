@@ -516,7 +516,11 @@ mod tests {
         for _ in 0..10 {
             assert!(!go(&mut w, EAST).done);
         }
-        assert_eq!(w.position(), [1.0, 0.0], "ten moves of 0.05 reach the wall exactly");
+        assert_eq!(
+            w.position(),
+            [1.0, 0.0],
+            "ten moves of 0.05 reach the wall exactly"
+        );
         for _ in 0..18 {
             assert!(!go(&mut w, NORTH).done);
         }

@@ -317,7 +317,10 @@ impl TimeToGoal {
     /// # Panics
     /// If `nx < 2` or `nv < 2`, or `nx * nv` does not fit in `u32`.
     pub fn solve(config: &MountainCarConfig, nx: usize, nv: usize) -> Self {
-        assert!(nx >= 2 && nv >= 2, "the grid needs at least 2 points per axis");
+        assert!(
+            nx >= 2 && nv >= 2,
+            "the grid needs at least 2 points per axis"
+        );
         assert!(nx * nv < GOAL as usize, "grid too large");
         let dx = (config.goal_position - config.min_position) / (nx - 1) as f64;
         let dv = 2.0 * config.max_speed / (nv - 1) as f64;
@@ -630,7 +633,11 @@ mod tests {
     fn go(c: &mut MountainCar, a: usize) -> Outcome {
         let mut obs = [0.0; 2];
         let o = c.step(a, &mut rng_from_seed(0), &mut obs);
-        assert_eq!(obs.to_vec(), c.true_state(), "observation is the true state");
+        assert_eq!(
+            obs.to_vec(),
+            c.true_state(),
+            "observation is the true state"
+        );
         o
     }
 

@@ -342,7 +342,7 @@ impl std::fmt::Display for RangeError {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "key `{}` = {} is out of range: must be {}",
+            "key `{}` = {} is out of range: allowed {}",
             self.key, self.value, self.allowed
         )
     }
@@ -460,6 +460,39 @@ pub fn load_run_config(dir: &Path) -> Result<(Config, PathBuf)> {
     Ok((config, path))
 }
 
+/// An environment config from its kind and `key=value` settings (for `stcs trace`).
+pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
+    let mut tree = toml::Table::new();
+    tree.insert("kind".into(), toml::Value::String(kind.into()));
+    for kv in set {
+        let (key, value) = kv
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set `{kv}`: expected key=value"))?;
+        set_key(&mut tree, key.trim(), parse_value(value.trim()))
+            .with_context(|| format!("--set `{kv}`"))?;
+    }
+    let env: EnvConfig =
+        serde_path_to_error::deserialize(toml::Value::Table(tree)).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            anyhow!(
+                "environment key `{path}`: {}",
+                inner.lines().next().unwrap_or("").trim()
+            )
+        })?;
+    let probe = Config {
+        representation: Representation::Spiking,
+        trials: 1,
+        repeats: 1,
+        seed: 0,
+        metrics_interval: 1,
+        environment: env,
+        engine: Params::default(),
+    };
+    probe.check().map_err(|e| anyhow!("{e}"))?;
+    Ok(probe.environment)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -502,37 +535,4 @@ mod tests {
         assert!(bad("engine.bogus=1").contains("bogus"));
         assert!(bad("environment.kind=moon").contains("moon"));
     }
-}
-
-/// An environment config from its kind and `key=value` settings (for `stcs trace`).
-pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
-    let mut tree = toml::Table::new();
-    tree.insert("kind".into(), toml::Value::String(kind.into()));
-    for kv in set {
-        let (key, value) = kv
-            .split_once('=')
-            .ok_or_else(|| anyhow!("--set `{kv}`: expected key=value"))?;
-        set_key(&mut tree, key.trim(), parse_value(value.trim()))
-            .with_context(|| format!("--set `{kv}`"))?;
-    }
-    let env: EnvConfig =
-        serde_path_to_error::deserialize(toml::Value::Table(tree)).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner().to_string();
-            anyhow!(
-                "environment key `{path}`: {}",
-                inner.lines().next().unwrap_or("").trim()
-            )
-        })?;
-    let probe = Config {
-        representation: Representation::Spiking,
-        trials: 1,
-        repeats: 1,
-        seed: 0,
-        metrics_interval: 1,
-        environment: env,
-        engine: Params::default(),
-    };
-    probe.check().map_err(|e| anyhow!("{e}"))?;
-    Ok(probe.environment)
 }

@@ -1,0 +1,8 @@
+//! Integration tests: the built `stcs` binary in temporary directories.
+
+mod cli {
+    pub mod bad_input;
+    pub mod common;
+    pub mod config;
+    pub mod run;
+}

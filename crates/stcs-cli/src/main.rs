@@ -126,6 +126,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             );
         }
     }
+    if let config::EnvConfig::Robot(_) = config.environment {
+        return Err(engine::unavailable("robot"));
+    }
     if a.threads == Some(0) {
         bail!("--threads 0 is out of range: must be at least 1");
     }

@@ -1,0 +1,538 @@
+//! Experiment configs: raw TOML (a preset or a file) plus command-line
+//! overrides become one validated [`Config`] here, and nowhere else.
+//!
+//! Every override (`--set key=value`, `--trials`, ...) edits the parsed
+//! `toml::Value` tree before deserializing, so it goes through exactly the
+//! same checks as the file. Errors are one line and name the dotted key.
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use stcs::lcs::Params;
+use stcs_envs::{GridWorldConfig, MountainCarConfig};
+use std::path::{Path, PathBuf};
+
+/// The built-in presets: name, one-line description, TOML text.
+pub const PRESETS: &[(&str, &str, &str)] = &[
+    (
+        "mountain-car",
+        "mountain car, Spiking TCS (N=1000, t_drop=20, 5000 trials, 10 repeats)",
+        include_str!("../../../configs/mountain-car.toml"),
+    ),
+    (
+        "mountain-car-mlp",
+        "mountain car, MLP TCS baseline",
+        include_str!("../../../configs/mountain-car-mlp.toml"),
+    ),
+    (
+        "grid-0.05",
+        "grid world step 0.05, Spiking TCS (N=20000, t_drop=20, 20000 trials, 10 repeats)",
+        include_str!("../../../configs/grid-0.05.toml"),
+    ),
+    (
+        "grid-0.05-mlp",
+        "grid world step 0.05, MLP TCS baseline",
+        include_str!("../../../configs/grid-0.05-mlp.toml"),
+    ),
+    (
+        "grid-0.005",
+        "grid world step 0.005, Spiking TCS (N=20000, t_drop=200, 20000 trials, 10 repeats)",
+        include_str!("../../../configs/grid-0.005.toml"),
+    ),
+    (
+        "grid-0.005-mlp",
+        "grid world step 0.005, MLP TCS baseline",
+        include_str!("../../../configs/grid-0.005-mlp.toml"),
+    ),
+    (
+        "robot",
+        "light-seeking robot, Spiking TCS (N=3000, t_drop=300, 500 trials, 6 hidden at p=0.5)",
+        include_str!("../../../configs/robot.toml"),
+    ),
+    (
+        "robot-mlp",
+        "light-seeking robot, MLP TCS baseline",
+        include_str!("../../../configs/robot-mlp.toml"),
+    ),
+    (
+        "smoke",
+        "a tiny grid-world run that finishes in seconds",
+        include_str!("../../../configs/smoke.toml"),
+    ),
+];
+
+/// Classifier network kind.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Representation {
+    /// Spiking (LIF) networks: Spiking TCS.
+    Spiking,
+    /// Feed-forward sigmoid networks: MLP TCS.
+    Mlp,
+}
+
+/// Robot settings (placeholder until `stcs_envs::robot` lands).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RobotSettings {
+    /// Relative noise of the light sensors (paper: 0.1).
+    pub light_noise: f64,
+    /// Relative noise of the IR sensors (paper: 0.02).
+    pub ir_noise: f64,
+    /// Reward at the goal.
+    pub reward: f64,
+}
+
+impl Default for RobotSettings {
+    fn default() -> Self {
+        Self {
+            light_noise: 0.1,
+            ir_noise: 0.02,
+            reward: 1000.0,
+        }
+    }
+}
+
+/// The environment and its settings.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum EnvConfig {
+    /// Mountain car (Sutton 1996).
+    MountainCar(MountainCarConfig),
+    /// Continuous grid world (Boyan & Moore).
+    Grid(GridWorldConfig),
+    /// Light-seeking differential-drive robot.
+    Robot(RobotSettings),
+}
+
+impl EnvConfig {
+    /// The `kind` name as written in configs.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            EnvConfig::MountainCar(_) => "mountain-car",
+            EnvConfig::Grid(_) => "grid",
+            EnvConfig::Robot(_) => "robot",
+        }
+    }
+}
+
+fn default_interval() -> u64 {
+    50
+}
+
+/// A validated experiment config.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Config {
+    /// Network kind.
+    pub representation: Representation,
+    /// Explore plus exploit trials per repeat.
+    pub trials: u64,
+    /// Repeats.
+    pub repeats: u64,
+    /// Master seed; repeat k uses `stcs::rng::repeat_seed(seed, k)`.
+    pub seed: u64,
+    /// Trials per metrics row and checkpoint.
+    #[serde(default = "default_interval")]
+    pub metrics_interval: u64,
+    /// The task.
+    pub environment: EnvConfig,
+    /// The classifier system (`stcs::lcs::Params`).
+    #[serde(default)]
+    pub engine: Params,
+}
+
+/// Where a config came from.
+#[derive(Clone, Debug)]
+pub struct Source {
+    /// Short name for run directories: the preset name or the file stem.
+    pub name: String,
+    /// For messages: `preset NAME` or the file path.
+    pub label: String,
+    text: String,
+}
+
+impl Source {
+    /// A preset by name, or else a file path.
+    pub fn resolve(spec: &str) -> Result<Self> {
+        if let Some((name, _, text)) = PRESETS.iter().find(|(n, _, _)| *n == spec) {
+            return Ok(Self {
+                name: name.to_string(),
+                label: format!("preset `{name}`"),
+                text: text.to_string(),
+            });
+        }
+        let path = Path::new(spec);
+        if !path.is_file() {
+            let names: Vec<_> = PRESETS.iter().map(|p| p.0).collect();
+            bail!(
+                "`{spec}` is neither a preset ({}) nor a config file",
+                names.join(", ")
+            );
+        }
+        Self::file(path)
+    }
+
+    /// A config file.
+    pub fn file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path)
+            .with_context(|| format!("cannot read config {}", path.display()))?;
+        let name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_else(|| "run".into());
+        Ok(Self {
+            name,
+            label: path.display().to_string(),
+            text,
+        })
+    }
+}
+
+/// Overrides from the command line, applied to the TOML tree in order.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// `--set key=value` pairs, as typed.
+    pub set: Vec<String>,
+    /// `--repeats`.
+    pub repeats: Option<u64>,
+    /// `--trials`.
+    pub trials: Option<u64>,
+    /// `--seed`.
+    pub seed: Option<u64>,
+}
+
+/// Parse, override, deserialize and check: the one place raw input becomes a [`Config`].
+pub fn load(source: &Source, overrides: &Overrides) -> Result<Config> {
+    let mut tree: toml::Table = toml::from_str(&source.text).map_err(|e| {
+        anyhow!(
+            "malformed TOML in {}{}: {}",
+            source.label,
+            line_of(&source.text, &e),
+            e.message().trim()
+        )
+    })?;
+    for kv in &overrides.set {
+        let (key, value) = kv
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set `{kv}`: expected key=value"))?;
+        set_key(&mut tree, key.trim(), parse_value(value.trim()))
+            .with_context(|| format!("--set `{kv}`"))?;
+    }
+    let ints = [
+        ("repeats", overrides.repeats),
+        ("trials", overrides.trials),
+        ("seed", overrides.seed),
+    ];
+    for (key, v) in ints {
+        if let Some(v) = v {
+            let v = i64::try_from(v)
+                .map_err(|_| anyhow!("--{key} {v}: must be at most {}", i64::MAX))?;
+            tree.insert(key.into(), toml::Value::Integer(v));
+        }
+    }
+    from_table(tree).with_context(|| format!("in {}", source.label))
+}
+
+/// Deserialize and check a TOML table.
+pub fn from_table(mut tree: toml::Table) -> Result<Config> {
+    let user = tree.clone();
+    // Nested library structs without `#[serde(default)]` (`init`) would
+    // demand every field: lay the user's engine table over the defaults.
+    if let Some(toml::Value::Table(engine)) = tree.get("engine") {
+        let mut base = toml::Table::try_from(Params::default())
+            .context("cannot print the default engine parameters")?;
+        deep_merge(&mut base, engine.clone());
+        tree.insert("engine".into(), toml::Value::Table(base));
+    }
+    let config: Config =
+        serde_path_to_error::deserialize(toml::Value::Table(tree)).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            let inner = inner.lines().next().unwrap_or("").trim().to_string();
+            if path == "." {
+                anyhow!("{inner}")
+            } else {
+                anyhow!("key `{path}`: {inner}")
+            }
+        })?;
+    config.check().map_err(|e| anyhow!("{e}"))?;
+    let resolved: toml::Table =
+        toml::from_str(&config.to_toml()?).context("cannot re-read the resolved config")?;
+    if let Some(key) = unknown_key(&user, &resolved, "") {
+        bail!("unknown key `{key}`");
+    }
+    Ok(config)
+}
+
+fn deep_merge(base: &mut toml::Table, over: toml::Table) {
+    for (k, v) in over {
+        match (base.get_mut(&k), v) {
+            (Some(toml::Value::Table(b)), toml::Value::Table(o)) => deep_merge(b, o),
+            (_, v) => {
+                base.insert(k, v);
+            }
+        }
+    }
+}
+
+/// A key of `user` that the resolved config does not have (some nested
+/// library structs ignore unknown keys instead of rejecting them).
+fn unknown_key(user: &toml::Table, resolved: &toml::Table, prefix: &str) -> Option<String> {
+    for (k, v) in user {
+        let path = format!("{prefix}{k}");
+        match (v, resolved.get(k)) {
+            (_, None) => return Some(path),
+            (toml::Value::Table(u), Some(toml::Value::Table(r))) => {
+                if let Some(p) = unknown_key(u, r, &format!("{path}.")) {
+                    return Some(p);
+                }
+            }
+            _ => {}
+        }
+    }
+    None
+}
+
+fn line_of(text: &str, e: &toml::de::Error) -> String {
+    e.span()
+        .map(|s| {
+            format!(
+                " at line {}",
+                text[..s.start.min(text.len())].matches('\n').count() + 1
+            )
+        })
+        .unwrap_or_default()
+}
+
+/// A `--set` value: a TOML value if it parses as one, else a string.
+fn parse_value(raw: &str) -> toml::Value {
+    toml::from_str::<toml::Table>(&format!("v = {raw}"))
+        .ok()
+        .and_then(|mut t| t.remove("v"))
+        .unwrap_or_else(|| toml::Value::String(raw.to_string()))
+}
+
+fn set_key(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
+    let parts: Vec<&str> = key.split('.').collect();
+    if parts.iter().any(|p| p.is_empty()) {
+        bail!("`{key}` is not a dotted key");
+    }
+    let mut table = tree;
+    for (i, part) in parts[..parts.len() - 1].iter().enumerate() {
+        let entry = table
+            .entry(part.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
+        table = entry
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("`{}` is not a table", parts[..=i].join(".")))?;
+    }
+    table.insert(parts[parts.len() - 1].to_string(), value);
+    Ok(())
+}
+
+/// A value outside its allowed range.
+#[derive(Debug)]
+pub struct RangeError {
+    key: String,
+    value: String,
+    allowed: String,
+}
+
+impl std::fmt::Display for RangeError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "key `{}` = {} is out of range: allowed {}",
+            self.key, self.value, self.allowed
+        )
+    }
+}
+
+struct Checker(Vec<RangeError>);
+
+impl Checker {
+    fn check<T: std::fmt::Display>(
+        &mut self,
+        key: &str,
+        value: T,
+        ok: bool,
+        allowed: &'static str,
+    ) {
+        if !ok {
+            self.0.push(RangeError {
+                key: key.to_string(),
+                value: value.to_string(),
+                allowed: allowed.to_string(),
+            });
+        }
+    }
+    fn at_least<T: PartialOrd + std::fmt::Display + Copy>(
+        &mut self,
+        key: &str,
+        v: T,
+        min: T,
+        allowed: &'static str,
+    ) {
+        self.check(key, v, v >= min, allowed);
+    }
+}
+
+impl Config {
+    /// Range-check every value; the first problem is returned.
+    pub fn check(&self) -> std::result::Result<(), RangeError> {
+        let mut c = Checker(Vec::new());
+        c.at_least("trials", self.trials, 1, "an integer >= 1");
+        c.at_least("repeats", self.repeats, 1, "an integer >= 1");
+        c.check(
+            "seed",
+            self.seed,
+            self.seed <= i64::MAX as u64,
+            "at most 2^63 - 1",
+        );
+        c.at_least(
+            "metrics_interval",
+            self.metrics_interval,
+            1,
+            "an integer >= 1",
+        );
+        if let Some(e) = c.0.into_iter().next() {
+            return Err(e);
+        }
+        let env = match &self.environment {
+            EnvConfig::MountainCar(m) => m.validate(),
+            EnvConfig::Grid(g) => g.validate(),
+            EnvConfig::Robot(r) => {
+                let mut c = Checker(Vec::new());
+                c.check(
+                    "environment.light_noise",
+                    r.light_noise,
+                    (0.0..1.0).contains(&r.light_noise),
+                    "in [0, 1)",
+                );
+                c.check(
+                    "environment.ir_noise",
+                    r.ir_noise,
+                    (0.0..1.0).contains(&r.ir_noise),
+                    "in [0, 1)",
+                );
+                c.check(
+                    "environment.reward",
+                    r.reward,
+                    r.reward > 0.0 && r.reward.is_finite(),
+                    "finite and > 0",
+                );
+                return c.0.into_iter().next().map_or(Ok(()), Err);
+            }
+        };
+        env.map_err(|e| RangeError {
+            key: format!("environment.{}", e.field),
+            value: e.value.to_string(),
+            allowed: e.allowed,
+        })?;
+        self.engine.clone().check().map_err(|e| RangeError {
+            key: format!("engine.{}", e.field),
+            value: e.value,
+            allowed: e.allowed,
+        })?;
+        Ok(())
+    }
+
+    /// The full resolved TOML, every field.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self).context("cannot print the config as TOML")
+    }
+}
+
+/// Read a run directory's resolved config.
+pub fn load_run_config(dir: &Path) -> Result<(Config, PathBuf)> {
+    let path = dir.join("config.toml");
+    let source =
+        Source::file(&path).with_context(|| format!("{} is not a run directory", dir.display()))?;
+    let tree: toml::Table = toml::from_str(&source.text).map_err(|e| {
+        anyhow!(
+            "malformed TOML in {}{}: {}",
+            path.display(),
+            line_of(&source.text, &e),
+            e.message().trim()
+        )
+    })?;
+    let config = from_table(tree).with_context(|| format!("in {}", path.display()))?;
+    Ok((config, path))
+}
+
+/// An environment config from its kind and `key=value` settings (for `stcs trace`).
+pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
+    let mut tree = toml::Table::new();
+    tree.insert("kind".into(), toml::Value::String(kind.into()));
+    for kv in set {
+        let (key, value) = kv
+            .split_once('=')
+            .ok_or_else(|| anyhow!("--set `{kv}`: expected key=value"))?;
+        set_key(&mut tree, key.trim(), parse_value(value.trim()))
+            .with_context(|| format!("--set `{kv}`"))?;
+    }
+    let env: EnvConfig =
+        serde_path_to_error::deserialize(toml::Value::Table(tree)).map_err(|e| {
+            let path = e.path().to_string();
+            let inner = e.into_inner().to_string();
+            anyhow!(
+                "environment key `{path}`: {}",
+                inner.lines().next().unwrap_or("").trim()
+            )
+        })?;
+    let probe = Config {
+        representation: Representation::Spiking,
+        trials: 1,
+        repeats: 1,
+        seed: 0,
+        metrics_interval: 1,
+        environment: env,
+        engine: Params::default(),
+    };
+    probe.check().map_err(|e| anyhow!("{e}"))?;
+    Ok(probe.environment)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_preset_loads_and_round_trips() {
+        for (name, _, _) in PRESETS {
+            let c = load(&Source::resolve(name).unwrap(), &Overrides::default()).unwrap();
+            let text = c.to_toml().unwrap();
+            let again = from_table(toml::from_str(&text).unwrap()).unwrap();
+            assert_eq!(c, again, "{name}");
+        }
+    }
+
+    #[test]
+    fn set_edits_nested_keys() {
+        let o = Overrides {
+            set: vec!["engine.init.hidden=3".into(), "representation=mlp".into()],
+            ..Default::default()
+        };
+        let c = load(&Source::resolve("robot").unwrap(), &o).unwrap();
+        assert_eq!(c.engine.init.hidden, 3);
+        assert_eq!(c.representation, Representation::Mlp);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let bad = |set: &str| {
+            let o = Overrides {
+                set: vec![set.into()],
+                ..Default::default()
+            };
+            format!(
+                "{:#}",
+                load(&Source::resolve("smoke").unwrap(), &o).unwrap_err()
+            )
+        };
+        assert!(bad("engine.population=-5").contains("engine.population"));
+        assert!(bad("engine.init.connection_prob=1.5").contains("engine.init.connection_prob"));
+        assert!(bad("engine.bogus=1").contains("bogus"));
+        assert!(bad("environment.kind=moon").contains("moon"));
+    }
+}

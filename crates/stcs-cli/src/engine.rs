@@ -1,0 +1,126 @@
+//! From a validated config to concrete, statically typed engines.
+//!
+//! [`with_engine!`] matches (representation x environment) once and calls a
+//! generic function with the concrete `Tcs<N, E>` type, so the per-trial
+//! loop is monomorphised: no trait objects inside it.
+
+use crate::config::{Config, EnvConfig};
+use anyhow::{anyhow, Result};
+use serde::{de::DeserializeOwned, Serialize};
+use stcs::env::{Environment, Optimum};
+use stcs::experiment::Engine;
+use stcs::lcs::CheckedParams;
+use stcs::net::Network;
+use stcs::tcs::{Tcs, TcsError, TcsState};
+use stcs_envs::{GridWorld, MountainCar};
+
+/// What `stcs run` needs from an engine beyond the experiment loop.
+pub trait RunEngine: Engine<Error = TcsError> + Send + Sized {
+    /// The checkpointable state.
+    type State: Serialize + DeserializeOwned;
+    /// A new engine for one repeat, seeded with the repeat's seed.
+    fn build(config: &Config, seed: u64) -> Result<Self>;
+    /// The engine back from a checkpoint.
+    fn restore(config: &Config, state: Self::State) -> Result<Self>;
+    /// The state for a checkpoint.
+    fn save(&self) -> Self::State;
+    /// The population, for `population.json`.
+    fn population(&self) -> Result<serde_json::Value>;
+    /// The environment's optimum for the config's `t_drop` (may be slow:
+    /// call once per run).
+    fn optimum(config: &Config) -> Result<Option<Optimum>>;
+}
+
+/// An environment built from its config table.
+pub trait EnvFromConfig: Environment + Sized {
+    /// Build it (the config is already validated).
+    fn from_config(c: &EnvConfig) -> Result<Self>;
+}
+
+impl EnvFromConfig for MountainCar {
+    fn from_config(c: &EnvConfig) -> Result<Self> {
+        match c {
+            EnvConfig::MountainCar(m) => MountainCar::new(m.clone()).map_err(|e| anyhow!("{e}")),
+            other => Err(anyhow!("internal: `{}` is not mountain car", other.kind())),
+        }
+    }
+}
+
+impl EnvFromConfig for GridWorld {
+    fn from_config(c: &EnvConfig) -> Result<Self> {
+        match c {
+            EnvConfig::Grid(g) => GridWorld::new(g.clone()).map_err(|e| anyhow!("{e}")),
+            other => Err(anyhow!(
+                "internal: `{}` is not the grid world",
+                other.kind()
+            )),
+        }
+    }
+}
+
+fn params(config: &Config) -> Result<CheckedParams> {
+    config
+        .engine
+        .clone()
+        .check()
+        .map_err(|e| anyhow!("key `engine.{}`: {e}", e.field))
+}
+
+impl<N: Network, E: EnvFromConfig> RunEngine for Tcs<N, E> {
+    type State = TcsState<N>;
+
+    fn build(config: &Config, seed: u64) -> Result<Self> {
+        Ok(Tcs::new(
+            params(config)?,
+            E::from_config(&config.environment)?,
+            seed,
+        ))
+    }
+
+    fn restore(config: &Config, state: TcsState<N>) -> Result<Self> {
+        Ok(Tcs::from_state(
+            params(config)?,
+            E::from_config(&config.environment)?,
+            state,
+        ))
+    }
+
+    fn save(&self) -> TcsState<N> {
+        self.state()
+    }
+
+    fn population(&self) -> Result<serde_json::Value> {
+        serde_json::to_value(self.population())
+            .map_err(|e| anyhow!("cannot serialize the population: {e}"))
+    }
+
+    fn optimum(config: &Config) -> Result<Option<Optimum>> {
+        Ok(E::from_config(&config.environment)?.optimum(config.engine.t_drop))
+    }
+}
+
+/// The error for environments that have not landed yet.
+pub fn unavailable(kind: &str) -> anyhow::Error {
+    anyhow!(
+        "environment `{kind}` is not available yet (stcs-envs does not provide it on this branch)"
+    )
+}
+
+/// Call `$f::<Engine>($args)` (returning `anyhow::Result<_>`) with the
+/// concrete engine type for `$config`.
+#[macro_export]
+macro_rules! with_engine {
+    ($config:expr, $f:ident ( $($arg:expr),* $(,)? )) => {{
+        use $crate::config::{EnvConfig as Ec, Representation as Rp};
+        use stcs::net::{Mlp, Spiking};
+        use stcs::tcs::Tcs;
+        use stcs_envs::{GridWorld, MountainCar};
+        match (&$config.representation, &$config.environment) {
+            (Rp::Spiking, Ec::MountainCar(_)) => $f::<Tcs<Spiking, MountainCar>>($($arg),*),
+            (Rp::Spiking, Ec::Grid(_)) => $f::<Tcs<Spiking, GridWorld>>($($arg),*),
+            (Rp::Mlp, Ec::MountainCar(_)) => $f::<Tcs<Mlp, MountainCar>>($($arg),*),
+            (Rp::Mlp, Ec::Grid(_)) => $f::<Tcs<Mlp, GridWorld>>($($arg),*),
+            (_, Ec::Robot(_)) => Err($crate::engine::unavailable("robot")),
+        }
+    }};
+}

@@ -1,8 +1,8 @@
 //! Quick learning check: `cargo run --release -p stcs-envs --example learn -- grid 0.05 2000 3000 spiking 1`
+use stcs::env::Environment;
 use stcs::lcs::Params;
 use stcs::net::{Mlp, Network, Spiking};
 use stcs::tcs::{Tcs, TrialMode};
-use stcs::env::Environment;
 use stcs_envs::grid_world::{GridWorld, GridWorldConfig};
 use stcs_envs::mountain_car::{MountainCar, MountainCarConfig};
 
@@ -12,12 +12,18 @@ fn run<N: Network, E: Environment>(env: E, p: Params, trials: usize, seed: u64) 
     println!("optimum: {:?}", opt.map(|o| (o.agent_steps, o.macro_steps)));
     let mut tcs: Tcs<N, E> = Tcs::new(p.check().unwrap(), env, seed);
     let (mut ms, mut ag, mut n, mut goal) = (0.0, 0.0, 0.0, 0.0);
-    let mut cf = 0usize; let mut sw = 0usize;
+    let mut cf = 0usize;
+    let mut sw = 0usize;
     let t0 = std::time::Instant::now();
     for t in 1..=trials {
-        let mode = if t % 2 == 1 { TrialMode::Explore } else { TrialMode::Exploit };
+        let mode = if t % 2 == 1 {
+            TrialMode::Explore
+        } else {
+            TrialMode::Exploit
+        };
         let r = tcs.trial(mode, false).unwrap();
-        cf += r.covering_failures; sw += r.action_switches;
+        cf += r.covering_failures;
+        sw += r.action_switches;
         if mode == TrialMode::Exploit {
             ms += r.macro_steps as f64;
             ag += r.agent_steps as f64;
@@ -31,7 +37,9 @@ fn run<N: Network, E: Environment>(env: E, p: Params, trials: usize, seed: u64) 
                 ms / n, ag / n, goal / n, s.macroclassifiers, s.numerosity, s.hidden_neurons, s.connectivity, s.mean_error, s.mu, cf, sw,
                 t0.elapsed().as_secs_f64()
             );
-            (ms, ag, n, goal) = (0.0, 0.0, 0.0, 0.0); cf = 0; sw = 0;
+            (ms, ag, n, goal) = (0.0, 0.0, 0.0, 0.0);
+            cf = 0;
+            sw = 0;
         }
     }
 }
@@ -45,11 +53,43 @@ fn main() {
     let kind = a[5].as_str();
     let seed: u64 = a[6].parse().unwrap();
     let t_drop: usize = a.get(7).map(|s| s.parse().unwrap()).unwrap_or(20);
-    let p = Params { population: pop, t_drop, ..Params::default() };
+    let p = Params {
+        population: pop,
+        t_drop,
+        ..Params::default()
+    };
     match (task, kind) {
-        ("grid", "spiking") => run::<Spiking, _>(GridWorld::new(GridWorldConfig { step, ..Default::default() }).unwrap(), p, trials, seed),
-        ("grid", _) => run::<Mlp, _>(GridWorld::new(GridWorldConfig { step, ..Default::default() }).unwrap(), p, trials, seed),
-        ("mc", "spiking") => run::<Spiking, _>(MountainCar::new(MountainCarConfig::default()).unwrap(), p, trials, seed),
-        _ => run::<Mlp, _>(MountainCar::new(MountainCarConfig::default()).unwrap(), p, trials, seed),
+        ("grid", "spiking") => run::<Spiking, _>(
+            GridWorld::new(GridWorldConfig {
+                step,
+                ..Default::default()
+            })
+            .unwrap(),
+            p,
+            trials,
+            seed,
+        ),
+        ("grid", _) => run::<Mlp, _>(
+            GridWorld::new(GridWorldConfig {
+                step,
+                ..Default::default()
+            })
+            .unwrap(),
+            p,
+            trials,
+            seed,
+        ),
+        ("mc", "spiking") => run::<Spiking, _>(
+            MountainCar::new(MountainCarConfig::default()).unwrap(),
+            p,
+            trials,
+            seed,
+        ),
+        _ => run::<Mlp, _>(
+            MountainCar::new(MountainCarConfig::default()).unwrap(),
+            p,
+            trials,
+            seed,
+        ),
     }
 }

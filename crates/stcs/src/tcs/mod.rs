@@ -196,6 +196,18 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         &self.params
     }
 
+    /// Form [M] for a state already scaled to `[0, 1]`, without covering or
+    /// learning: every classifier processes `state` (advancing its membrane
+    /// state) and the number that match and advocate an action is returned.
+    /// For benchmarks and inspection.
+    pub fn match_count(&mut self, state: &[f64]) -> usize {
+        let mut m = std::mem::take(&mut self.scratch.m);
+        self.match_set(state, &mut m);
+        let n = m.len();
+        self.scratch.m = m;
+        n
+    }
+
     /// Run one trial.
     pub fn trial(&mut self, mode: TrialMode, record_path: bool) -> Result<TrialReport, TcsError> {
         let learn = match mode {

@@ -14,6 +14,7 @@ fn run<N: Network, E: Environment>(env: E, p: Params, trials: usize, seed: u64) 
     let (mut ms, mut ag, mut n, mut goal) = (0.0, 0.0, 0.0, 0.0);
     let mut cf = 0usize;
     let mut sw = 0usize;
+    let (mut ga, mut cov) = (0usize, 0usize);
     let t0 = std::time::Instant::now();
     for t in 1..=trials {
         let mode = if t % 2 == 1 {
@@ -24,6 +25,8 @@ fn run<N: Network, E: Environment>(env: E, p: Params, trials: usize, seed: u64) 
         let r = tcs.trial(mode, false).unwrap();
         cf += r.covering_failures;
         sw += r.action_switches;
+        ga += r.ga_events;
+        cov += r.covered;
         if mode == TrialMode::Exploit {
             ms += r.macro_steps as f64;
             ag += r.agent_steps as f64;
@@ -33,13 +36,15 @@ fn run<N: Network, E: Environment>(env: E, p: Params, trials: usize, seed: u64) 
         if t % 200 == 0 {
             let s = tcs.population().summary();
             println!(
-                "trial {t:6} macro {:7.2} agent {:7.1} goal {:.2} | pop {} num {} hid {:.2} conn {:.2} err {:.1} mu {:.2} cf {} sw {} | {:.1}s",
-                ms / n, ag / n, goal / n, s.macroclassifiers, s.numerosity, s.hidden_neurons, s.connectivity, s.mean_error, s.mu, cf, sw,
+                "trial {t:6} macro {:7.2} agent {:7.1} goal {:.2} | pop {} num {} hid {:.2} conn {:.2} err {:.1} mu {:.2} tau {:.2} psi {:.2} cf {} sw {} ga {} cov {} | {:.1}s",
+                ms / n, ag / n, goal / n, s.macroclassifiers, s.numerosity, s.hidden_neurons, s.connectivity, s.mean_error, s.mu, s.tau, s.psi, cf, sw, ga, cov,
                 t0.elapsed().as_secs_f64()
             );
             (ms, ag, n, goal) = (0.0, 0.0, 0.0, 0.0);
             cf = 0;
             sw = 0;
+            ga = 0;
+            cov = 0;
         }
     }
 }
@@ -53,11 +58,12 @@ fn main() {
     let kind = a[5].as_str();
     let seed: u64 = a[6].parse().unwrap();
     let t_drop: usize = a.get(7).map(|s| s.parse().unwrap()).unwrap_or(20);
-    let p = Params {
-        population: pop,
-        t_drop,
-        ..Params::default()
-    };
+    // Extra parameters as TOML in the environment variable `P`, e.g.
+    // `P='theta_ga = 100' ./learn ...`.
+    let extra = std::env::var("P").unwrap_or_default();
+    let mut p: Params = toml::from_str(&extra).expect("P: TOML parameters");
+    p.population = pop;
+    p.t_drop = t_drop;
     match (task, kind) {
         ("grid", "spiking") => run::<Spiking, _>(
             GridWorld::new(GridWorldConfig {

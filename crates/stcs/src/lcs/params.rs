@@ -9,15 +9,27 @@ use std::fmt;
 ///
 /// The paper says "the total number of agent steps taken in the trial"; taken
 /// literally with `phi = 0.45`, the reward underflows on every task but the
-/// coarse grid (PAPER_GAPS.md §4.3), so the default counts macro steps.
+/// coarse grid (PAPER_GAPS.md §4.3). Counting the trial's macro steps so far
+/// keeps the scale but makes the terminal target depend on the whole trial's
+/// history (not Markov): once trials get long the reward vanishes, every
+/// prediction decays to 0, all classifiers look accurate and learning
+/// collapses (docs/LEARNING.md). The default counts macro steps *to go*.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RewardTime {
-    /// `t_t` = match-set formations so far in the trial (default).
-    #[default]
+    /// `t_t` = match-set formations so far in the trial.
     MacroSteps,
     /// `t_t` = agent steps so far in the trial (the paper's literal wording).
     AgentSteps,
+    /// `t_t` = macro steps from the rewarded action set to the goal: every
+    /// macro step discounts by `exp(-phi)`, so the terminal [A] gets
+    /// `exp(-phi) r` and [A]-1 gets `exp(-phi) exp(-rho t_i) maxP`. In
+    /// expectation the first [A] of a trial of `K` macro steps still learns
+    /// `exp(-phi K) r` (times the `rho` factors), as in the paper, but each
+    /// set's target depends only on what happens *after* it (Markov), not
+    /// on how long the trial took to get there (default).
+    #[default]
+    MacroStepsToGo,
 }
 
 /// Which clock the GA trigger `now - mean(ts) > theta_ga` uses.
@@ -121,7 +133,7 @@ impl Default for Params {
             initial_fitness: 0.01,
             max_macro_steps: 200,
             covering_attempts: 10_000,
-            reward_time: RewardTime::MacroSteps,
+            reward_time: RewardTime::MacroStepsToGo,
             ga_clock: GaClock::MacroSteps,
             learn_in_exploit: false,
             parallel_matching: false,

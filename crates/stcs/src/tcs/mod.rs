@@ -73,6 +73,10 @@ pub struct TrialReport {
     /// Actions that covering could not supply (no random network advocated
     /// them within `covering_attempts`); they stay missing from that [M].
     pub covering_failures: usize,
+    /// Classifiers created by covering.
+    pub covered: usize,
+    /// GA invocations (each creates two offspring).
+    pub ga_events: usize,
     /// The path, when asked for.
     pub path: Option<Vec<PathPoint>>,
 }
@@ -251,7 +255,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             // --- form [M] (covering on explore trials only)
             self.match_set(&sc.s, &mut sc.m);
             if explore {
-                report.covering_failures += self.cover(&mut sc.m, &sc.s)?;
+                let (failed, created) = self.cover(&mut sc.m, &sc.s)?;
+                report.covering_failures += failed;
+                report.covered += created;
             }
             report.macro_steps += 1;
             if learn && p.ga_clock == GaClock::MacroSteps {
@@ -261,11 +267,16 @@ impl<N: Network, E: Environment> Tcs<N, E> {
 
             // --- [A]-1 gets the discounted best prediction of this state
             if has_prev && learn {
-                let target = (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
+                let macro_discount = match p.reward_time {
+                    RewardTime::MacroStepsToGo => (-p.phi).exp(),
+                    _ => 1.0,
+                };
+                let target =
+                    macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
                 self.update_set(&sc.prev, &sc.s_prev, target);
                 if explore {
                     let mut live = [&mut sc.m, &mut sc.prev];
-                    self.run_ga_in(1, &mut live, &sc.s_prev);
+                    report.ga_events += usize::from(self.run_ga_in(1, &mut live, &sc.s_prev));
                 }
             }
 
@@ -308,12 +319,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                         let tt = match p.reward_time {
                             RewardTime::MacroSteps => report.macro_steps,
                             RewardTime::AgentSteps => report.agent_steps,
+                            RewardTime::MacroStepsToGo => 1,
                         };
                         let target = (-p.phi * tt as f64).exp() * out.reward;
                         self.update_set(&sc.a, &sc.s_a, target);
                         if explore {
                             let mut live = [&mut sc.a];
-                            self.run_ga_in(0, &mut live, &sc.s_a);
+                            report.ga_events += usize::from(self.run_ga_in(0, &mut live, &sc.s_a));
                         }
                     }
                     return Ok(report);
@@ -424,9 +436,10 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// random network advocates within the bound stays missing (counted in the
     /// return value): in some states no network can (a spiking network is
     /// silent for the first steps when every input is near 0). Only an [M]
-    /// left empty is an error.
-    fn cover(&mut self, m: &mut Vec<usize>, s: &[f64]) -> Result<usize, TcsError> {
+    /// left empty is an error. Returns (failures, classifiers created).
+    fn cover(&mut self, m: &mut Vec<usize>, s: &[f64]) -> Result<(usize, usize), TcsError> {
         let mut failures = 0;
+        let mut created = 0;
         let n_actions = self.env.n_actions();
         for action in 0..n_actions {
             if m.iter()
@@ -464,6 +477,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             cl.act = Some(action);
             let i = self.pop.push(cl);
             m.push(i);
+            created += 1;
             while self.pop.numerosity() > self.params.population as u64 {
                 let p = &self.params;
                 self.pop
@@ -475,7 +489,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 attempts: self.params.covering_attempts,
             });
         }
-        Ok(failures)
+        Ok((failures, created))
     }
 
     /// The prediction array over [M] (fitness-weighted mean prediction per
@@ -597,15 +611,15 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         }
     }
 
-    /// Run the GA in `live[which]` if its trigger fires; every other set in
-    /// `live` is kept valid across deletions.
-    fn run_ga_in(&mut self, which: usize, live: &mut [&mut Vec<usize>], s: &[f64]) {
+    /// Run the GA in `live[which]` if its trigger fires (returns whether it
+    /// did); every other set in `live` is kept valid across deletions.
+    fn run_ga_in(&mut self, which: usize, live: &mut [&mut Vec<usize>], s: &[f64]) -> bool {
         let p = self.params.clone();
         let now = self.time;
         if live[which].is_empty()
             || !ga::should_run(self.pop.classifiers(), live[which], now, p.theta_ga)
         {
-            return;
+            return false;
         }
         for &i in live[which].iter() {
             self.pop.classifiers_mut()[i].ts = now;
@@ -649,6 +663,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             self.pop
                 .delete_one(p.theta_del, p.delta, &mut self.rng, live);
         }
+        true
     }
 }
 

@@ -86,10 +86,18 @@ const A0: Option<(bool, bool)> = Some((true, false)); // advocates action 0
 const A1: Option<(bool, bool)> = Some((false, false)); // advocates action 1
 const NO: Option<(bool, bool)> = None; // does not match
 
+/// The branch tests pin the cycle with the paper's formula read with `t_t`
+/// = macro steps so far (`RewardTime::MacroSteps`); the default
+/// `MacroStepsToGo` targets have their own test.
 fn params(t_drop: usize) -> CheckedParams {
+    params_with(t_drop, RewardTime::MacroSteps)
+}
+
+fn params_with(t_drop: usize, reward_time: RewardTime) -> CheckedParams {
     Params {
         t_drop,
         learn_in_exploit: true,
+        reward_time,
         ..Params::default()
     }
     .check()
@@ -174,6 +182,20 @@ fn t_drop_ends_the_macro_step() {
         "second delayed target from the updated prediction"
     );
     assert!(close(t.updates[2].1, goal_target(3)));
+}
+
+#[test]
+fn macro_steps_to_go_discounts_every_macro_step() {
+    // as t_drop_ends_the_macro_step, with the default reward clock: every
+    // target carries one factor exp(-phi); the terminal one is exp(-phi) r
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 5, 2);
+    t.params = params_with(2, RewardTime::MacroStepsToGo);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps), (3, 5));
+    assert_eq!(t.updates.len(), 3);
+    let phi = (-0.45f64).exp();
+    assert!(close(t.updates[0].1, phi * delayed_target(2, 100.0)));
+    assert!(close(t.updates[2].1, goal_target(1)));
 }
 
 #[test]

@@ -43,6 +43,29 @@ pub enum GaClock {
     AgentSteps,
 }
 
+/// Which set the GA trigger `now - mean(ts) > theta_ga` averages over, and
+/// whose time stamps a GA resets. Parents always come from the surviving
+/// (updated) set.
+///
+/// The drop-decision cycle prunes [A] (often to one or two members); with the
+/// trigger on the pruned set every classifier carries its own GA clock, so
+/// the GA fires at almost every macro step and the population turns over
+/// every few dozen trials, long before classifiers gain experience
+/// (docs/LEARNING.md). Standard XCS runs the trigger on the niche, i.e. the
+/// action set as formed from [M]. `Formed` cuts the GA rate ~10x and keeps
+/// networks at 1.3-1.5 hidden neurons (the paper's 1.65), but in our short
+/// runs it learned no better on the grid and worse on mountain car, so the
+/// default stays `Survivors` (docs/LEARNING.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GaNiche {
+    /// The action set as formed from [M], before the cycle pruned it.
+    Formed,
+    /// The set that survived the drop-decision cycle (and was updated) (default).
+    #[default]
+    Survivors,
+}
+
 /// The engine's parameters. Inert data: build it (or deserialize it), then
 /// call [`check`](Params::check) once; the engine only accepts checked values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -98,6 +121,8 @@ pub struct Params {
     pub reward_time: RewardTime,
     /// The clock of the GA trigger.
     pub ga_clock: GaClock,
+    /// The set the GA trigger and time stamps use.
+    pub ga_niche: GaNiche,
     /// Whether exploit trials update predictions (never the GA). Default off:
     /// exploit trials only measure.
     pub learn_in_exploit: bool,
@@ -135,6 +160,7 @@ impl Default for Params {
             covering_attempts: 10_000,
             reward_time: RewardTime::MacroStepsToGo,
             ga_clock: GaClock::MacroSteps,
+            ga_niche: GaNiche::Survivors,
             learn_in_exploit: false,
             parallel_matching: false,
             init: InitSpec::default(),

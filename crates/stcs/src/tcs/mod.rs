@@ -12,7 +12,7 @@
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
-use crate::lcs::{CheckedParams, GaClock, Population, RewardTime};
+use crate::lcs::{CheckedParams, GaClock, GaNiche, Population, RewardTime};
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
@@ -121,6 +121,10 @@ struct Scratch {
     m: Vec<usize>,
     a: Vec<usize>,
     prev: Vec<usize>,
+    /// [A] as formed from [M] (before the cycle pruned it): the GA's niche.
+    a_formed: Vec<usize>,
+    /// [A]-1 as formed.
+    prev_formed: Vec<usize>,
     keep: Vec<usize>,
     pa: Vec<(f64, f64)>,
 }
@@ -248,6 +252,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             ..TrialReport::default()
         };
         sc.prev.clear();
+        sc.prev_formed.clear();
         let mut prev_ti = 0usize;
         let mut has_prev = false;
 
@@ -255,7 +260,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             // --- form [M] (covering on explore trials only)
             self.match_set(&sc.s, &mut sc.m);
             if explore {
-                let (failed, created) = self.cover(&mut sc.m, &sc.s)?;
+                let (failed, created) =
+                    self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
                 report.covering_failures += failed;
                 report.covered += created;
             }
@@ -275,8 +281,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                     macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
                 self.update_set(&sc.prev, &sc.s_prev, target);
                 if explore {
-                    let mut live = [&mut sc.m, &mut sc.prev];
-                    report.ga_events += usize::from(self.run_ga_in(1, &mut live, &sc.s_prev));
+                    let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
+                    report.ga_events += usize::from(self.run_ga_in(1, 2, &mut live));
                 }
             }
 
@@ -291,6 +297,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                     .copied()
                     .filter(|&i| self.pop.classifiers()[i].act == Some(action)),
             );
+            sc.a_formed.clear();
+            sc.a_formed.extend_from_slice(&sc.a);
             sc.s_a.copy_from_slice(&sc.s);
             let mut ti = 0usize;
             let mut first = true;
@@ -324,8 +332,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                         let target = (-p.phi * tt as f64).exp() * out.reward;
                         self.update_set(&sc.a, &sc.s_a, target);
                         if explore {
-                            let mut live = [&mut sc.a];
-                            report.ga_events += usize::from(self.run_ga_in(0, &mut live, &sc.s_a));
+                            let mut live = [&mut sc.a, &mut sc.a_formed];
+                            report.ga_events += usize::from(self.run_ga_in(0, 1, &mut live));
                         }
                     }
                     return Ok(report);
@@ -387,6 +395,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             }
             // the dropped set becomes [A]-1
             std::mem::swap(&mut sc.prev, &mut sc.a);
+            std::mem::swap(&mut sc.prev_formed, &mut sc.a_formed);
             sc.s_prev.copy_from_slice(&sc.s_a);
             prev_ti = ti;
             has_prev = true;
@@ -437,7 +446,16 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// return value): in some states no network can (a spiking network is
     /// silent for the first steps when every input is near 0). Only an [M]
     /// left empty is an error. Returns (failures, classifiers created).
-    fn cover(&mut self, m: &mut Vec<usize>, s: &[f64]) -> Result<(usize, usize), TcsError> {
+    ///
+    /// `other` are the other live index sets ([A]-1 and its formed copy),
+    /// kept valid when covering deletes.
+    fn cover(
+        &mut self,
+        m: &mut Vec<usize>,
+        s: &[f64],
+        other: [&mut Vec<usize>; 2],
+    ) -> Result<(usize, usize), TcsError> {
+        let [o1, o2] = other;
         let mut failures = 0;
         let mut created = 0;
         let n_actions = self.env.n_actions();
@@ -480,8 +498,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             created += 1;
             while self.pop.numerosity() > self.params.population as u64 {
                 let p = &self.params;
-                self.pop
-                    .delete_one(p.theta_del, p.delta, &mut self.rng, &mut [&mut *m]);
+                self.pop.delete_one(
+                    p.theta_del,
+                    p.delta,
+                    &mut self.rng,
+                    &mut [&mut *m, &mut *o1, &mut *o2],
+                );
             }
         }
         if m.is_empty() {
@@ -611,17 +633,24 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         }
     }
 
-    /// Run the GA in `live[which]` if its trigger fires (returns whether it
-    /// did); every other set in `live` is kept valid across deletions.
-    fn run_ga_in(&mut self, which: usize, live: &mut [&mut Vec<usize>], s: &[f64]) -> bool {
+    /// Run the GA in `live[which]` (the surviving, updated set) if its
+    /// trigger fires (returns whether it did). `live[formed]` is the same set
+    /// as formed from [M]; with `ga_niche = "formed"` the trigger and the
+    /// time stamps use it, else `live[which]`. Every set in `live` is kept
+    /// valid across deletions.
+    fn run_ga_in(&mut self, which: usize, formed: usize, live: &mut [&mut Vec<usize>]) -> bool {
         let p = self.params.clone();
         let now = self.time;
+        let niche = match p.ga_niche {
+            GaNiche::Formed => formed,
+            GaNiche::Survivors => which,
+        };
         if live[which].is_empty()
-            || !ga::should_run(self.pop.classifiers(), live[which], now, p.theta_ga)
+            || !ga::should_run(self.pop.classifiers(), live[niche], now, p.theta_ga)
         {
             return false;
         }
-        for &i in live[which].iter() {
+        for &i in live[niche].iter() {
             self.pop.classifiers_mut()[i].ts = now;
         }
         let set: &[usize] = live[which];
@@ -629,7 +658,6 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             ga::roulette(self.pop.classifiers(), set, &mut self.rng),
             ga::roulette(self.pop.classifiers(), set, &mut self.rng),
         ];
-        let _ = s;
         let mut children = Vec::with_capacity(2);
         for &pi in &parents {
             children.push(ga::offspring(

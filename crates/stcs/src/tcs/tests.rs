@@ -247,7 +247,8 @@ fn covering_gives_every_action_an_advocate() {
     let s = [0.0, 0.0];
     t.match_set(&s, &mut m);
     assert!(m.is_empty());
-    t.cover(&mut m, &s).unwrap();
+    t.cover(&mut m, &s, [&mut Vec::new(), &mut Vec::new()])
+        .unwrap();
     for a in 0..2 {
         assert!(m
             .iter()

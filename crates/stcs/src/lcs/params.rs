@@ -9,15 +9,27 @@ use std::fmt;
 ///
 /// The paper says "the total number of agent steps taken in the trial"; taken
 /// literally with `phi = 0.45`, the reward underflows on every task but the
-/// coarse grid (PAPER_GAPS.md §4.3), so the default counts macro steps.
+/// coarse grid (PAPER_GAPS.md §4.3). Counting the trial's macro steps so far
+/// keeps the scale but makes the terminal target depend on the whole trial's
+/// history (not Markov): once trials get long the reward vanishes, every
+/// prediction decays to 0, all classifiers look accurate and learning
+/// collapses (docs/LEARNING.md). The default counts macro steps *to go*.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RewardTime {
-    /// `t_t` = match-set formations so far in the trial (default).
-    #[default]
+    /// `t_t` = match-set formations so far in the trial.
     MacroSteps,
     /// `t_t` = agent steps so far in the trial (the paper's literal wording).
     AgentSteps,
+    /// `t_t` = macro steps from the rewarded action set to the goal: every
+    /// macro step discounts by `exp(-phi)`, so the terminal [A] gets
+    /// `exp(-phi) r` and [A]-1 gets `exp(-phi) exp(-rho t_i) maxP`. In
+    /// expectation the first [A] of a trial of `K` macro steps still learns
+    /// `exp(-phi K) r` (times the `rho` factors), as in the paper, but each
+    /// set's target depends only on what happens *after* it (Markov), not
+    /// on how long the trial took to get there (default).
+    #[default]
+    MacroStepsToGo,
 }
 
 /// Which clock the GA trigger `now - mean(ts) > theta_ga` uses.
@@ -29,6 +41,29 @@ pub enum GaClock {
     MacroSteps,
     /// `now` counts agent steps.
     AgentSteps,
+}
+
+/// Which set the GA trigger `now - mean(ts) > theta_ga` averages over, and
+/// whose time stamps a GA resets. Parents always come from the surviving
+/// (updated) set.
+///
+/// The drop-decision cycle prunes [A] (often to one or two members); with the
+/// trigger on the pruned set every classifier carries its own GA clock, so
+/// the GA fires at almost every macro step and the population turns over
+/// every few dozen trials, long before classifiers gain experience
+/// (docs/LEARNING.md). Standard XCS runs the trigger on the niche, i.e. the
+/// action set as formed from [M]. `Formed` cuts the GA rate ~10x and keeps
+/// networks at 1.3-1.5 hidden neurons (the paper's 1.65), but in our short
+/// runs it learned no better on the grid and worse on mountain car, so the
+/// default stays `Survivors` (docs/LEARNING.md).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GaNiche {
+    /// The action set as formed from [M], before the cycle pruned it.
+    Formed,
+    /// The set that survived the drop-decision cycle (and was updated) (default).
+    #[default]
+    Survivors,
 }
 
 /// The engine's parameters. Inert data: build it (or deserialize it), then
@@ -86,6 +121,8 @@ pub struct Params {
     pub reward_time: RewardTime,
     /// The clock of the GA trigger.
     pub ga_clock: GaClock,
+    /// The set the GA trigger and time stamps use.
+    pub ga_niche: GaNiche,
     /// Whether exploit trials update predictions (never the GA). Default off:
     /// exploit trials only measure.
     pub learn_in_exploit: bool,
@@ -121,8 +158,9 @@ impl Default for Params {
             initial_fitness: 0.01,
             max_macro_steps: 200,
             covering_attempts: 10_000,
-            reward_time: RewardTime::MacroSteps,
+            reward_time: RewardTime::MacroStepsToGo,
             ga_clock: GaClock::MacroSteps,
+            ga_niche: GaNiche::Survivors,
             learn_in_exploit: false,
             parallel_matching: false,
             init: InitSpec::default(),

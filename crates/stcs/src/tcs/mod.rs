@@ -12,7 +12,7 @@
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
-use crate::lcs::{CheckedParams, GaClock, Population, RewardTime};
+use crate::lcs::{CheckedParams, GaClock, GaNiche, Population, RewardTime};
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
@@ -73,6 +73,10 @@ pub struct TrialReport {
     /// Actions that covering could not supply (no random network advocated
     /// them within `covering_attempts`); they stay missing from that [M].
     pub covering_failures: usize,
+    /// Classifiers created by covering.
+    pub covered: usize,
+    /// GA invocations (each creates two offspring).
+    pub ga_events: usize,
     /// The path, when asked for.
     pub path: Option<Vec<PathPoint>>,
 }
@@ -117,6 +121,10 @@ struct Scratch {
     m: Vec<usize>,
     a: Vec<usize>,
     prev: Vec<usize>,
+    /// [A] as formed from [M] (before the cycle pruned it): the GA's niche.
+    a_formed: Vec<usize>,
+    /// [A]-1 as formed.
+    prev_formed: Vec<usize>,
     keep: Vec<usize>,
     pa: Vec<(f64, f64)>,
 }
@@ -256,6 +264,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             ..TrialReport::default()
         };
         sc.prev.clear();
+        sc.prev_formed.clear();
         let mut prev_ti = 0usize;
         let mut has_prev = false;
 
@@ -263,7 +272,10 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             // --- form [M] (covering on explore trials only)
             self.match_set(&sc.s, &mut sc.m);
             if explore {
-                report.covering_failures += self.cover(&mut sc.m, &sc.s)?;
+                let (failed, created) =
+                    self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
+                report.covering_failures += failed;
+                report.covered += created;
             }
             report.macro_steps += 1;
             if learn && p.ga_clock == GaClock::MacroSteps {
@@ -273,11 +285,16 @@ impl<N: Network, E: Environment> Tcs<N, E> {
 
             // --- [A]-1 gets the discounted best prediction of this state
             if has_prev && learn {
-                let target = (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
+                let macro_discount = match p.reward_time {
+                    RewardTime::MacroStepsToGo => (-p.phi).exp(),
+                    _ => 1.0,
+                };
+                let target =
+                    macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
                 self.update_set(&sc.prev, &sc.s_prev, target);
                 if explore {
-                    let mut live = [&mut sc.m, &mut sc.prev];
-                    self.run_ga_in(1, &mut live, &sc.s_prev);
+                    let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
+                    report.ga_events += usize::from(self.run_ga_in(1, 2, &mut live));
                 }
             }
 
@@ -292,6 +309,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                     .copied()
                     .filter(|&i| self.pop.classifiers()[i].act == Some(action)),
             );
+            sc.a_formed.clear();
+            sc.a_formed.extend_from_slice(&sc.a);
             sc.s_a.copy_from_slice(&sc.s);
             let mut ti = 0usize;
             let mut first = true;
@@ -320,12 +339,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                         let tt = match p.reward_time {
                             RewardTime::MacroSteps => report.macro_steps,
                             RewardTime::AgentSteps => report.agent_steps,
+                            RewardTime::MacroStepsToGo => 1,
                         };
                         let target = (-p.phi * tt as f64).exp() * out.reward;
                         self.update_set(&sc.a, &sc.s_a, target);
                         if explore {
-                            let mut live = [&mut sc.a];
-                            self.run_ga_in(0, &mut live, &sc.s_a);
+                            let mut live = [&mut sc.a, &mut sc.a_formed];
+                            report.ga_events += usize::from(self.run_ga_in(0, 1, &mut live));
                         }
                     }
                     return Ok(report);
@@ -387,6 +407,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             }
             // the dropped set becomes [A]-1
             std::mem::swap(&mut sc.prev, &mut sc.a);
+            std::mem::swap(&mut sc.prev_formed, &mut sc.a_formed);
             sc.s_prev.copy_from_slice(&sc.s_a);
             prev_ti = ti;
             has_prev = true;
@@ -436,9 +457,19 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// random network advocates within the bound stays missing (counted in the
     /// return value): in some states no network can (a spiking network is
     /// silent for the first steps when every input is near 0). Only an [M]
-    /// left empty is an error.
-    fn cover(&mut self, m: &mut Vec<usize>, s: &[f64]) -> Result<usize, TcsError> {
+    /// left empty is an error. Returns (failures, classifiers created).
+    ///
+    /// `other` are the other live index sets ([A]-1 and its formed copy),
+    /// kept valid when covering deletes.
+    fn cover(
+        &mut self,
+        m: &mut Vec<usize>,
+        s: &[f64],
+        other: [&mut Vec<usize>; 2],
+    ) -> Result<(usize, usize), TcsError> {
+        let [o1, o2] = other;
         let mut failures = 0;
+        let mut created = 0;
         let n_actions = self.env.n_actions();
         for action in 0..n_actions {
             if m.iter()
@@ -476,10 +507,15 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             cl.act = Some(action);
             let i = self.pop.push(cl);
             m.push(i);
+            created += 1;
             while self.pop.numerosity() > self.params.population as u64 {
                 let p = &self.params;
-                self.pop
-                    .delete_one(p.theta_del, p.delta, &mut self.rng, &mut [&mut *m]);
+                self.pop.delete_one(
+                    p.theta_del,
+                    p.delta,
+                    &mut self.rng,
+                    &mut [&mut *m, &mut *o1, &mut *o2],
+                );
             }
         }
         if m.is_empty() {
@@ -487,7 +523,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 attempts: self.params.covering_attempts,
             });
         }
-        Ok(failures)
+        Ok((failures, created))
     }
 
     /// The prediction array over [M] (fitness-weighted mean prediction per
@@ -609,17 +645,24 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         }
     }
 
-    /// Run the GA in `live[which]` if its trigger fires; every other set in
-    /// `live` is kept valid across deletions.
-    fn run_ga_in(&mut self, which: usize, live: &mut [&mut Vec<usize>], s: &[f64]) {
+    /// Run the GA in `live[which]` (the surviving, updated set) if its
+    /// trigger fires (returns whether it did). `live[formed]` is the same set
+    /// as formed from [M]; with `ga_niche = "formed"` the trigger and the
+    /// time stamps use it, else `live[which]`. Every set in `live` is kept
+    /// valid across deletions.
+    fn run_ga_in(&mut self, which: usize, formed: usize, live: &mut [&mut Vec<usize>]) -> bool {
         let p = self.params.clone();
         let now = self.time;
+        let niche = match p.ga_niche {
+            GaNiche::Formed => formed,
+            GaNiche::Survivors => which,
+        };
         if live[which].is_empty()
-            || !ga::should_run(self.pop.classifiers(), live[which], now, p.theta_ga)
+            || !ga::should_run(self.pop.classifiers(), live[niche], now, p.theta_ga)
         {
-            return;
+            return false;
         }
-        for &i in live[which].iter() {
+        for &i in live[niche].iter() {
             self.pop.classifiers_mut()[i].ts = now;
         }
         let set: &[usize] = live[which];
@@ -627,7 +670,6 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             ga::roulette(self.pop.classifiers(), set, &mut self.rng),
             ga::roulette(self.pop.classifiers(), set, &mut self.rng),
         ];
-        let _ = s;
         let mut children = Vec::with_capacity(2);
         for &pi in &parents {
             children.push(ga::offspring(
@@ -661,6 +703,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             self.pop
                 .delete_one(p.theta_del, p.delta, &mut self.rng, live);
         }
+        true
     }
 }
 

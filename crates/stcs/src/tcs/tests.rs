@@ -86,10 +86,18 @@ const A0: Option<(bool, bool)> = Some((true, false)); // advocates action 0
 const A1: Option<(bool, bool)> = Some((false, false)); // advocates action 1
 const NO: Option<(bool, bool)> = None; // does not match
 
+/// The branch tests pin the cycle with the paper's formula read with `t_t`
+/// = macro steps so far (`RewardTime::MacroSteps`); the default
+/// `MacroStepsToGo` targets have their own test.
 fn params(t_drop: usize) -> CheckedParams {
+    params_with(t_drop, RewardTime::MacroSteps)
+}
+
+fn params_with(t_drop: usize, reward_time: RewardTime) -> CheckedParams {
     Params {
         t_drop,
         learn_in_exploit: true,
+        reward_time,
         ..Params::default()
     }
     .check()
@@ -177,6 +185,20 @@ fn t_drop_ends_the_macro_step() {
 }
 
 #[test]
+fn macro_steps_to_go_discounts_every_macro_step() {
+    // as t_drop_ends_the_macro_step, with the default reward clock: every
+    // target carries one factor exp(-phi); the terminal one is exp(-phi) r
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 5, 2);
+    t.params = params_with(2, RewardTime::MacroStepsToGo);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps), (3, 5));
+    assert_eq!(t.updates.len(), 3);
+    let phi = (-0.45f64).exp();
+    assert!(close(t.updates[0].1, phi * delayed_target(2, 100.0)));
+    assert!(close(t.updates[2].1, goal_target(1)));
+}
+
+#[test]
 fn some_match_and_the_pick_matches() {
     // classifier 0 always matches and has the larger F*p; 1 stops matching
     let mut t = engine(&[(&[A0], 100.0, 0.9), (&[A0, NO], 100.0, 0.1)], 3, 20);
@@ -225,7 +247,8 @@ fn covering_gives_every_action_an_advocate() {
     let s = [0.0, 0.0];
     t.match_set(&s, &mut m);
     assert!(m.is_empty());
-    t.cover(&mut m, &s).unwrap();
+    t.cover(&mut m, &s, [&mut Vec::new(), &mut Vec::new()])
+        .unwrap();
     for a in 0..2 {
         assert!(m
             .iter()

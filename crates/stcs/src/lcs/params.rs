@@ -58,7 +58,7 @@ pub enum GaClock {
 /// default stays `Survivors` (docs/LEARNING.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
-pub enum GaNiche {
+pub enum Niche {
     /// The action set as formed from [M], before the cycle pruned it.
     Formed,
     /// The set that survived the drop-decision cycle (and was updated) (default).
@@ -122,7 +122,15 @@ pub struct Params {
     /// The clock of the GA trigger.
     pub ga_clock: GaClock,
     /// The set the GA trigger and time stamps use.
-    pub ga_niche: GaNiche,
+    pub ga_niche: Niche,
+    /// Which set the relative accuracy (fitness) is computed over. Only the
+    /// survivors of the drop-decision cycle are updated; with `Survivors` a
+    /// lone survivor gets relative accuracy 1 whatever its error, so fitness
+    /// stops measuring accuracy once the cycle prunes [A] to one member.
+    /// `Formed` shares accuracy over the action set as formed from [M] (the
+    /// niche the survivors competed in), using the pruned members' current
+    /// errors without updating them.
+    pub fitness_niche: Niche,
     /// Whether exploit trials update predictions (never the GA). Default off:
     /// exploit trials only measure.
     pub learn_in_exploit: bool,
@@ -160,7 +168,8 @@ impl Default for Params {
             covering_attempts: 10_000,
             reward_time: RewardTime::MacroStepsToGo,
             ga_clock: GaClock::MacroSteps,
-            ga_niche: GaNiche::Survivors,
+            ga_niche: Niche::Survivors,
+            fitness_niche: Niche::Survivors,
             learn_in_exploit: false,
             parallel_matching: false,
             init: InitSpec::default(),

@@ -12,7 +12,7 @@
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
-use crate::lcs::{CheckedParams, GaClock, GaNiche, Population, RewardTime};
+use crate::lcs::{CheckedParams, GaClock, Niche, Population, RewardTime};
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
@@ -291,7 +291,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 };
                 let target =
                     macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
-                self.update_set(&sc.prev, &sc.s_prev, target);
+                self.update_set(&sc.prev, &sc.prev_formed, &sc.s_prev, target);
                 if explore {
                     let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
                     report.ga_events += usize::from(self.run_ga_in(1, 2, &mut live));
@@ -342,7 +342,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                             RewardTime::MacroStepsToGo => 1,
                         };
                         let target = (-p.phi * tt as f64).exp() * out.reward;
-                        self.update_set(&sc.a, &sc.s_a, target);
+                        self.update_set(&sc.a, &sc.a_formed, &sc.s_a, target);
                         if explore {
                             let mut live = [&mut sc.a, &mut sc.a_formed];
                             report.ga_events += usize::from(self.run_ga_in(0, 1, &mut live));
@@ -617,7 +617,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     }
 
     /// Update the members of `set` towards `target` (prediction state `s`).
-    fn update_set(&mut self, set: &[usize], s: &[f64], target: f64) {
+    fn update_set(&mut self, set: &[usize], formed: &[usize], s: &[f64], target: f64) {
         if set.is_empty() {
             return;
         }
@@ -634,7 +634,11 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             nlms_update(&mut c.weights, s, p.x0, p.eta, target, pred);
             c.set_size = mam(c.set_size, set_num, c.experience, p.beta);
         }
-        let acc_sum: f64 = set
+        let niche = match p.fitness_niche {
+            Niche::Formed => formed,
+            Niche::Survivors => set,
+        };
+        let acc_sum: f64 = niche
             .iter()
             .map(|&i| accuracy(cls[i].error, p.eps0, p.alpha, p.nu) * f64::from(cls[i].numerosity))
             .sum();
@@ -654,8 +658,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         let p = self.params.clone();
         let now = self.time;
         let niche = match p.ga_niche {
-            GaNiche::Formed => formed,
-            GaNiche::Survivors => which,
+            Niche::Formed => formed,
+            Niche::Survivors => which,
         };
         if live[which].is_empty()
             || !ga::should_run(self.pop.classifiers(), live[niche], now, p.theta_ga)

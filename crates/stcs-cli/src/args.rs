@@ -29,6 +29,9 @@ pub enum Command {
     Optimal(ConfigArgs),
     /// Step an environment from a given state through given actions; print CSV.
     Trace(TraceArgs),
+    /// Draw the path of one exploit trial at each saved stage of a repeat
+    /// (robot or grid world), as SVG and PNG.
+    Replay(ReplayArgs),
 }
 
 /// Settings of a run that the command line may override.
@@ -117,5 +120,27 @@ pub struct TraceArgs {
     pub actions: Vec<usize>,
     /// Seed for the environment's noise.
     #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+/// `stcs replay`.
+#[derive(Debug, Args)]
+pub struct ReplayArgs {
+    /// The run directory (finished or still running).
+    pub dir: PathBuf,
+    /// The repeat to replay.
+    #[arg(long, default_value_t = 0)]
+    pub repeat: u64,
+    /// Stages to draw, comma-separated trial numbers with a snapshot (or
+    /// the checkpoint's trial); default: every stage saved.
+    #[arg(long, value_delimiter = ',')]
+    pub trials: Vec<u64>,
+    /// Output: a `.svg` or `.png` file (both are written) or a directory
+    /// (default `DIR/replay/`, files `repeat-<k>.svg` and `.png`).
+    #[arg(long, value_name = "FILE-OR-DIR")]
+    pub out: Option<PathBuf>,
+    /// Seed of the replayed trial (its start and its noise); the same seed
+    /// gives every stage the same start.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
 }

@@ -8,6 +8,7 @@
 use anyhow::{anyhow, bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use stcs::lcs::Params;
+use stcs_envs::robot::{RobotConfig, RobotConfigError};
 use stcs_envs::{GridWorldConfig, MountainCarConfig};
 use std::path::{Path, PathBuf};
 
@@ -70,28 +71,6 @@ pub enum Representation {
     Mlp,
 }
 
-/// Robot settings (placeholder until `stcs_envs::robot` lands).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RobotSettings {
-    /// Relative noise of the light sensors (paper: 0.1).
-    pub light_noise: f64,
-    /// Relative noise of the IR sensors (paper: 0.02).
-    pub ir_noise: f64,
-    /// Reward at the goal.
-    pub reward: f64,
-}
-
-impl Default for RobotSettings {
-    fn default() -> Self {
-        Self {
-            light_noise: 0.1,
-            ir_noise: 0.02,
-            reward: 1000.0,
-        }
-    }
-}
-
 /// The environment and its settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "kind", rename_all = "kebab-case")]
@@ -100,8 +79,8 @@ pub enum EnvConfig {
     MountainCar(MountainCarConfig),
     /// Continuous grid world (Boyan & Moore).
     Grid(GridWorldConfig),
-    /// Light-seeking differential-drive robot.
-    Robot(RobotSettings),
+    /// Light-seeking differential-drive robot (`stcs_envs::robot`).
+    Robot(RobotConfig),
 }
 
 impl EnvConfig {
@@ -134,6 +113,11 @@ pub struct Config {
     /// Trials per metrics row and checkpoint.
     #[serde(default = "default_interval")]
     pub metrics_interval: u64,
+    /// Trials after which each repeat also saves its whole state as
+    /// `repeat-<k>/snapshot-<T>.json` (for `stcs replay`). Trials beyond
+    /// `trials` are never reached and so never saved.
+    #[serde(default)]
+    pub snapshots: Vec<u64>,
     /// The task.
     pub environment: EnvConfig,
     /// The classifier system (`stcs::lcs::Params`).
@@ -389,6 +373,9 @@ impl Config {
             self.seed <= i64::MAX as u64,
             "at most 2^63 - 1",
         );
+        if let Some(&t) = self.snapshots.iter().find(|&&t| t == 0) {
+            c.check("snapshots", t, false, "trial numbers >= 1");
+        }
         c.at_least(
             "metrics_interval",
             self.metrics_interval,
@@ -401,28 +388,7 @@ impl Config {
         let env = match &self.environment {
             EnvConfig::MountainCar(m) => m.validate(),
             EnvConfig::Grid(g) => g.validate(),
-            EnvConfig::Robot(r) => {
-                let mut c = Checker(Vec::new());
-                c.check(
-                    "environment.light_noise",
-                    r.light_noise,
-                    (0.0..1.0).contains(&r.light_noise),
-                    "in [0, 1)",
-                );
-                c.check(
-                    "environment.ir_noise",
-                    r.ir_noise,
-                    (0.0..1.0).contains(&r.ir_noise),
-                    "in [0, 1)",
-                );
-                c.check(
-                    "environment.reward",
-                    r.reward,
-                    r.reward > 0.0 && r.reward.is_finite(),
-                    "finite and > 0",
-                );
-                return c.0.into_iter().next().map_or(Ok(()), Err);
-            }
+            EnvConfig::Robot(r) => return r.validate().map_err(robot_error),
         };
         env.map_err(|e| RangeError {
             key: format!("environment.{}", e.field),
@@ -440,6 +406,28 @@ impl Config {
     /// The full resolved TOML, every field.
     pub fn to_toml(&self) -> Result<String> {
         toml::to_string(self).context("cannot print the config as TOML")
+    }
+}
+
+/// A robot config error as a [`RangeError`] on `environment.<field>`.
+fn robot_error(e: RobotConfigError) -> RangeError {
+    match e {
+        RobotConfigError::OutOfRange {
+            field,
+            value,
+            allowed,
+        } => RangeError {
+            key: format!("environment.{field}"),
+            value: value.to_string(),
+            allowed: allowed.to_string(),
+        },
+        RobotConfigError::BoxTooLarge { value, max } => RangeError {
+            key: "environment.box_half_size".into(),
+            value: value.to_string(),
+            allowed: format!(
+                "at most {max} with these start and goal lines (the box must stay clear of both regions)"
+            ),
+        },
     }
 }
 
@@ -486,6 +474,7 @@ pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
         repeats: 1,
         seed: 0,
         metrics_interval: 1,
+        snapshots: Vec::new(),
         environment: env,
         engine: Params::default(),
     };

@@ -11,7 +11,8 @@ use stcs::env::{Environment, Optimum};
 use stcs::experiment::Engine;
 use stcs::lcs::CheckedParams;
 use stcs::net::Network;
-use stcs::tcs::{Tcs, TcsError, TcsState};
+use stcs::tcs::{Tcs, TcsError, TcsState, TrialMode, TrialReport};
+use stcs_envs::robot::Robot;
 use stcs_envs::{GridWorld, MountainCar};
 
 /// What `stcs run` needs from an engine beyond the experiment loop.
@@ -29,6 +30,10 @@ pub trait RunEngine: Engine<Error = TcsError> + Send + Sized {
     /// The environment's optimum for the config's `t_drop` (may be slow:
     /// call once per run).
     fn optimum(config: &Config) -> Result<Option<Optimum>>;
+    /// One exploit trial with the path recorded, by a fresh engine built
+    /// from `state` whose generator is replaced by one seeded with `seed`
+    /// (`state` is consumed; nothing is written anywhere).
+    fn replay(config: &Config, state: Self::State, seed: u64) -> Result<TrialReport>;
 }
 
 /// An environment built from its config table.
@@ -54,6 +59,15 @@ impl EnvFromConfig for GridWorld {
                 "internal: `{}` is not the grid world",
                 other.kind()
             )),
+        }
+    }
+}
+
+impl EnvFromConfig for Robot {
+    fn from_config(c: &EnvConfig) -> Result<Self> {
+        match c {
+            EnvConfig::Robot(r) => Robot::new(r.clone()).map_err(|e| anyhow!("{e}")),
+            other => Err(anyhow!("internal: `{}` is not the robot", other.kind())),
         }
     }
 }
@@ -97,13 +111,14 @@ impl<N: Network, E: EnvFromConfig> RunEngine for Tcs<N, E> {
     fn optimum(config: &Config) -> Result<Option<Optimum>> {
         Ok(E::from_config(&config.environment)?.optimum(config.engine.t_drop))
     }
-}
 
-/// The error for environments that have not landed yet.
-pub fn unavailable(kind: &str) -> anyhow::Error {
-    anyhow!(
-        "environment `{kind}` is not available yet (stcs-envs does not provide it on this branch)"
-    )
+    fn replay(config: &Config, mut state: TcsState<N>, seed: u64) -> Result<TrialReport> {
+        state.rng = stcs::rng::rng_from_seed(seed);
+        let mut engine = Self::restore(config, state)?;
+        engine
+            .trial(TrialMode::Exploit, true)
+            .map_err(|e| anyhow!("replay trial: {e}"))
+    }
 }
 
 /// Call `$f::<Engine>($args)` (returning `anyhow::Result<_>`) with the
@@ -114,13 +129,15 @@ macro_rules! with_engine {
         use $crate::config::{EnvConfig as Ec, Representation as Rp};
         use stcs::net::{Mlp, Spiking};
         use stcs::tcs::Tcs;
+        use stcs_envs::robot::Robot;
         use stcs_envs::{GridWorld, MountainCar};
         match (&$config.representation, &$config.environment) {
             (Rp::Spiking, Ec::MountainCar(_)) => $f::<Tcs<Spiking, MountainCar>>($($arg),*),
             (Rp::Spiking, Ec::Grid(_)) => $f::<Tcs<Spiking, GridWorld>>($($arg),*),
             (Rp::Mlp, Ec::MountainCar(_)) => $f::<Tcs<Mlp, MountainCar>>($($arg),*),
             (Rp::Mlp, Ec::Grid(_)) => $f::<Tcs<Mlp, GridWorld>>($($arg),*),
-            (_, Ec::Robot(_)) => Err($crate::engine::unavailable("robot")),
+            (Rp::Spiking, Ec::Robot(_)) => $f::<Tcs<Spiking, Robot>>($($arg),*),
+            (Rp::Mlp, Ec::Robot(_)) => $f::<Tcs<Mlp, Robot>>($($arg),*),
         }
     }};
 }

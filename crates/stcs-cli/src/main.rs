@@ -5,12 +5,13 @@
 //! made valid in [`config`], engines are picked in [`engine`], repeats run
 //! in [`runner`], files are written by [`output`], figures and tables by
 //! [`report`]. Every error is printed once, on one line, and the process
-//! exits non-zero.
+//! exits non-zero. [`replay`] draws learned paths from saved snapshots.
 
 mod args;
 mod config;
 mod engine;
 mod output;
+mod replay;
 mod report;
 mod runner;
 mod trace;
@@ -83,6 +84,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
             eprintln!("report written to {}", out.display());
         }
         Command::Trace(a) => print!("{}", trace::trace(&a)?),
+        Command::Replay(a) => {
+            let (svg, png) = replay::replay(&a)?;
+            eprintln!("replay written to {} and {}", svg.display(), png.display());
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -125,9 +130,6 @@ fn run_cmd(a: RunArgs) -> Result<()> {
                 config.repeats
             );
         }
-    }
-    if let config::EnvConfig::Robot(_) = config.environment {
-        return Err(engine::unavailable("robot"));
     }
     if a.threads == Some(0) {
         bail!("--threads 0 is out of range: must be at least 1");

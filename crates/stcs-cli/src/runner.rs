@@ -74,6 +74,42 @@ pub fn repeat_dir(dir: &Path, k: u64) -> PathBuf {
     dir.join(format!("repeat-{k}"))
 }
 
+/// A repeat's snapshot after trial `t` (same format as the checkpoint).
+pub fn snapshot_path(dir: &Path, k: u64, t: u64) -> PathBuf {
+    repeat_dir(dir, k).join(format!("snapshot-{t}.json"))
+}
+
+/// The trial count stored in a checkpoint or snapshot file, without
+/// building the population.
+pub fn stored_trial(path: &Path) -> Result<u64> {
+    #[derive(Deserialize)]
+    struct Head {
+        format: u32,
+        progress: Trial,
+    }
+    #[derive(Deserialize)]
+    struct Trial {
+        trial: u64,
+    }
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let h: Head = serde_json::from_slice(&bytes)
+        .map_err(|e| anyhow!("{} is corrupt or truncated ({e})", path.display()))?;
+    if h.format != FORMAT {
+        bail!(
+            "{} has format {}, expected {FORMAT}",
+            path.display(),
+            h.format
+        );
+    }
+    Ok(h.progress.trial)
+}
+
+/// The engine state and trial count stored in a checkpoint or snapshot.
+pub fn load_state<S: serde::de::DeserializeOwned>(path: &Path) -> Result<(u64, S)> {
+    let c: Checkpoint<S> = read_checkpoint(path)?;
+    Ok((c.progress.trial, c.engine))
+}
+
 /// Read and parse a checkpoint; a corrupt file is a one-line error naming it.
 fn read_checkpoint<S: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<S>> {
     let bytes = std::fs::read(path)
@@ -195,7 +231,17 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         let row = repeat
             .run_trial(elapsed())
             .map_err(|e| anyhow!("repeat {k}: {e}"))?;
-        bar.set_position(repeat.progress().trial);
+        let trial = repeat.progress().trial;
+        bar.set_position(trial);
+        if config.snapshots.contains(&trial) {
+            save_checkpoint(
+                &snapshot_path(&plan.dir, k, trial),
+                k,
+                seed,
+                elapsed(),
+                &repeat,
+            )?;
+        }
         if let Some(row) = row {
             save_checkpoint(&ckpt_path, k, seed, row.elapsed_s, &repeat)?;
             write_atomic(

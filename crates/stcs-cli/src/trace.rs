@@ -6,6 +6,7 @@ use crate::config::{self, EnvConfig};
 use anyhow::{anyhow, Result};
 use stcs::env::Environment;
 use stcs::rng::rng_from_seed;
+use stcs_envs::robot::Robot;
 use stcs_envs::{GridWorld, MountainCar};
 
 /// The CSV text of a trace.
@@ -16,7 +17,7 @@ pub fn trace(a: &TraceArgs) -> Result<String> {
             trace_env(MountainCar::new(c.clone()).map_err(|e| anyhow!("{e}"))?, a)
         }
         EnvConfig::Grid(c) => trace_env(GridWorld::new(c.clone()).map_err(|e| anyhow!("{e}"))?, a),
-        EnvConfig::Robot(_) => Err(crate::engine::unavailable("robot")),
+        EnvConfig::Robot(c) => trace_env(Robot::new(c.clone()).map_err(|e| anyhow!("{e}"))?, a),
     }
 }
 

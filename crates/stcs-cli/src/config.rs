@@ -425,7 +425,7 @@ fn robot_error(e: RobotConfigError) -> RangeError {
             key: "environment.box_half_size".into(),
             value: value.to_string(),
             allowed: format!(
-                "at most {max} with these start and goal lines (the box must stay clear of both regions)"
+                "at most {max:.4} with these start and goal lines (the box must stay clear of both regions)"
             ),
         },
     }

@@ -119,6 +119,7 @@ where
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 22))
         .margin(12)
+        .margin_right(36)
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(0.0..x1, (y0 - pad)..(y1 + pad))
@@ -127,6 +128,9 @@ where
         .configure_mesh()
         .x_desc("trial")
         .y_desc(y_label)
+        .x_label_formatter(&|v| format!("{:.0}", v))
+        .light_line_style(RGBColor(0xf2, 0xf2, 0xf2))
+        .bold_line_style(RGBColor(0xd8, 0xd8, 0xd8))
         .label_style(("sans-serif", 14))
         .draw()
         .map_err(err)?;
@@ -153,6 +157,7 @@ where
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.85))
         .border_style(BLACK)
         .label_font(("sans-serif", 14))

@@ -5,7 +5,9 @@ use crate::config::Config;
 use crate::engine::RunEngine;
 use crate::output::{metrics_csv, write_atomic};
 use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{
+    HumanDuration, MultiProgress, ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stcs::experiment::{mean_sd, MeanSd, MetricsRow, Progress, Repeat, RepeatSpec};
@@ -175,12 +177,43 @@ fn bar_for(bars: Option<&MultiProgress>, k: u64, trials: u64, done: u64) -> Prog
         return ProgressBar::with_draw_target(Some(trials), ProgressDrawTarget::hidden());
     };
     let bar = m.add(ProgressBar::new(trials));
+    let width = trials.to_string().len();
+    let template = format!(
+        "repeat {{prefix:>2}} [{{wide_bar}}] {{pos:>{width}}}/{{len}} {{rate:>14}} {{eta_or_time:>8}}  {{msg:18}}"
+    );
     bar.set_style(
-        ProgressStyle::with_template(
-            "repeat {prefix:>2} [{bar:30}] {pos}/{len} trials {per_sec:>10} eta {eta:>4} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+        ProgressStyle::with_template(&template)
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .with_key(
+                "rate",
+                move |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                    // Finished: the mean over this session's trials, not the
+                    // estimator's recent rate.
+                    let rate = if s.is_finished() {
+                        s.pos().saturating_sub(done) as f64 / s.elapsed().as_secs_f64().max(1e-9)
+                    } else {
+                        s.per_sec()
+                    };
+                    let _ = if rate >= 100.0 {
+                        write!(w, "{rate:.0} trials/s")
+                    } else {
+                        write!(w, "{rate:.1} trials/s")
+                    };
+                },
+            )
+            .with_key(
+                "eta_or_time",
+                |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = if s.is_finished() {
+                        write!(w, "in {:#}", HumanDuration(s.elapsed()))
+                    } else if s.pos() == 0 {
+                        write!(w, "eta -")
+                    } else {
+                        write!(w, "eta {:#}", HumanDuration(s.eta()))
+                    };
+                },
+            )
+            .progress_chars("=> "),
     );
     bar.set_prefix(k.to_string());
     bar.set_position(done);

@@ -26,7 +26,7 @@ const PANEL: (u32, u32) = (560, 600);
 /// Most path points drawn as the line (longer paths are thinned; marks are not).
 const MAX_LINE_POINTS: usize = 4000;
 /// Most [M] numbers written per panel (every dot is drawn).
-const MAX_LABELS: usize = 40;
+const MAX_LABELS: usize = 25;
 
 /// Where a stage comes from.
 #[derive(Clone, Debug)]
@@ -296,9 +296,40 @@ where
     Ok(())
 }
 
+/// The path split into polylines without zero-length segments or turns
+/// sharper than 120 degrees (a bump's reversal, a grid world's about-turn):
+/// thick polylines are drawn with mitred joins, which spike at such corners.
+fn polylines(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
+    let mut out: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut cur: Vec<(f64, f64)> = Vec::new();
+    for &p in points {
+        let n = cur.len();
+        if n > 0 {
+            let q = cur[n - 1];
+            if (p.0 - q.0).hypot(p.1 - q.1) < 1e-9 {
+                continue;
+            }
+            if n > 1 {
+                let o = cur[n - 2];
+                let (ax, ay) = (q.0 - o.0, q.1 - o.1);
+                let (bx, by) = (p.0 - q.0, p.1 - q.1);
+                let cos = (ax * bx + ay * by) / (ax.hypot(ay) * bx.hypot(by));
+                if cos < -0.5 {
+                    out.push(std::mem::replace(&mut cur, vec![q]));
+                }
+            }
+        }
+        cur.push(p);
+    }
+    if !cur.is_empty() {
+        out.push(cur);
+    }
+    out
+}
+
 /// The number written next to each [M] dot: formations within `near` of an
-/// earlier one share its label (`3`, `3-20` for a run, `3,5,9` or
-/// `3,5,9,+4` otherwise) and get none of their own, so piled-up dots stay
+/// earlier one share its label (`3`, `3-20` for a run, `3,5` or `3,5..`
+/// otherwise) and get none of their own, so piled-up dots stay
 /// readable; with more than [`MAX_LABELS`] groups only every few are numbered.
 fn formation_labels(points: &[(f64, f64)], near: f64) -> Vec<String> {
     let mut groups: Vec<(usize, Vec<usize>)> = Vec::new();
@@ -324,12 +355,9 @@ fn formation_labels(points: &[(f64, f64)], near: f64) -> Vec<String> {
         out[*first] = match n.as_slice() {
             [one] => one.to_string(),
             [a, .., b] if contiguous => format!("{a}-{b}"),
-            _ if n.len() <= 3 => n
-                .iter()
-                .map(|v| v.to_string())
-                .collect::<Vec<_>>()
-                .join(","),
-            _ => format!("{},{},{},+{}", n[0], n[1], n[2], n.len() - 3),
+            [a, b] => format!("{a},{b}"),
+            [a, b, ..] => format!("{a},{b}.."),
+            [] => String::new(),
         };
     }
     out
@@ -415,16 +443,25 @@ fn draw_panel<DB: DrawingBackend>(
     let path = p.report.path.as_deref().unwrap_or(&[]);
     let xy = |pt: &PathPoint| (pt.state[0], pt.state[1]);
     let every = path.len().div_ceil(MAX_LINE_POINTS).max(1);
-    let line: Vec<(f64, f64)> = path
+    let thinned: Vec<(f64, f64)> = path
         .iter()
         .enumerate()
-        .filter(|(i, _)| i % every == 0 || *i + 1 == path.len())
+        .filter(|(i, pt)| i % every == 0 || *i + 1 == path.len() || pt.forced_drop)
         .map(|(_, pt)| xy(pt))
         .collect();
-    chart
-        .draw_series(LineSeries::new(line, PATH_COLOR.stroke_width(2)))?
-        .label("path")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], PATH_COLOR.stroke_width(2)));
+    let mut pieces = polylines(&thinned).into_iter();
+    if let Some(first) = pieces.next() {
+        chart
+            .draw_series(std::iter::once(PathElement::new(
+                first,
+                PATH_COLOR.stroke_width(2),
+            )))?
+            .label("path")
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], PATH_COLOR.stroke_width(2))
+            });
+    }
+    chart.draw_series(pieces.map(|p| PathElement::new(p, PATH_COLOR.stroke_width(2))))?;
     if let (Scene::Robot { .. }, Some(first)) = (scene, path.first()) {
         if let Some(&h) = first.state.get(2) {
             let (sx, sy) = xy(first);
@@ -460,7 +497,7 @@ fn draw_panel<DB: DrawingBackend>(
             .label("bump")
             .legend(|(x, y)| Cross::new((x + 8, y), 5, BLACK.stroke_width(2)));
     }
-    let labels = formation_labels(&formations, 0.01 * (x1 - x0));
+    let labels = formation_labels(&formations, 0.02 * (x1 - x0));
     chart
         .draw_series(formations.iter().zip(labels).map(|(&c, text)| {
             EmptyElement::at(c)
@@ -492,8 +529,25 @@ mod tests {
         let p = [(0.0, 0.0), (0.5, 0.5), (0.5, 0.5), (0.5, 0.5), (0.0, 0.0)];
         assert_eq!(formation_labels(&p, 0.01), ["1,5", "2-4", "", "", ""]);
         let many: Vec<_> = (0..6).map(|i| ((i % 2) as f64, 0.0)).collect();
-        assert_eq!(formation_labels(&many, 0.01)[0], "1,3,5");
-        let more: Vec<_> = (0..9).map(|i| ((i % 2) as f64, 0.0)).collect();
-        assert_eq!(formation_labels(&more, 0.01)[0], "1,3,5,+2");
+        assert_eq!(formation_labels(&many, 0.01)[0], "1,3..");
+    }
+
+    #[test]
+    fn polylines_split_at_about_turns_and_skip_repeats() {
+        let p = [
+            (0.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 0.0),
+            (1.0, 1.0),
+            (1.0, 0.5),
+            (2.0, 0.5),
+        ];
+        assert_eq!(
+            super::polylines(&p),
+            vec![
+                vec![(0.0, 0.0), (1.0, 0.0), (1.0, 1.0)],
+                vec![(1.0, 1.0), (1.0, 0.5), (2.0, 0.5)]
+            ]
+        );
     }
 }

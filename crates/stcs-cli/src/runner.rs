@@ -5,7 +5,9 @@ use crate::config::Config;
 use crate::engine::RunEngine;
 use crate::output::{metrics_csv, write_atomic};
 use anyhow::{anyhow, bail, Context, Result};
-use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+use indicatif::{
+    HumanDuration, MultiProgress, ProgressBar, ProgressDrawTarget, ProgressState, ProgressStyle,
+};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use stcs::experiment::{mean_sd, MeanSd, MetricsRow, Progress, Repeat, RepeatSpec};
@@ -74,6 +76,42 @@ pub fn repeat_dir(dir: &Path, k: u64) -> PathBuf {
     dir.join(format!("repeat-{k}"))
 }
 
+/// A repeat's snapshot after trial `t` (same format as the checkpoint).
+pub fn snapshot_path(dir: &Path, k: u64, t: u64) -> PathBuf {
+    repeat_dir(dir, k).join(format!("snapshot-{t}.json"))
+}
+
+/// The trial count stored in a checkpoint or snapshot file, without
+/// building the population.
+pub fn stored_trial(path: &Path) -> Result<u64> {
+    #[derive(Deserialize)]
+    struct Head {
+        format: u32,
+        progress: Trial,
+    }
+    #[derive(Deserialize)]
+    struct Trial {
+        trial: u64,
+    }
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let h: Head = serde_json::from_slice(&bytes)
+        .map_err(|e| anyhow!("{} is corrupt or truncated ({e})", path.display()))?;
+    if h.format != FORMAT {
+        bail!(
+            "{} has format {}, expected {FORMAT}",
+            path.display(),
+            h.format
+        );
+    }
+    Ok(h.progress.trial)
+}
+
+/// The engine state and trial count stored in a checkpoint or snapshot.
+pub fn load_state<S: serde::de::DeserializeOwned>(path: &Path) -> Result<(u64, S)> {
+    let c: Checkpoint<S> = read_checkpoint(path)?;
+    Ok((c.progress.trial, c.engine))
+}
+
 /// Read and parse a checkpoint; a corrupt file is a one-line error naming it.
 fn read_checkpoint<S: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<S>> {
     let bytes = std::fs::read(path)
@@ -139,12 +177,43 @@ fn bar_for(bars: Option<&MultiProgress>, k: u64, trials: u64, done: u64) -> Prog
         return ProgressBar::with_draw_target(Some(trials), ProgressDrawTarget::hidden());
     };
     let bar = m.add(ProgressBar::new(trials));
+    let width = trials.to_string().len();
+    let template = format!(
+        "repeat {{prefix:>2}} [{{wide_bar}}] {{pos:>{width}}}/{{len}} {{rate:>14}} {{eta_or_time:>8}}  {{msg:18}}"
+    );
     bar.set_style(
-        ProgressStyle::with_template(
-            "repeat {prefix:>2} [{bar:30}] {pos}/{len} trials {per_sec:>10} eta {eta:>4} {msg}",
-        )
-        .unwrap_or_else(|_| ProgressStyle::default_bar())
-        .progress_chars("=> "),
+        ProgressStyle::with_template(&template)
+            .unwrap_or_else(|_| ProgressStyle::default_bar())
+            .with_key(
+                "rate",
+                move |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                    // Finished: the mean over this session's trials, not the
+                    // estimator's recent rate.
+                    let rate = if s.is_finished() {
+                        s.pos().saturating_sub(done) as f64 / s.elapsed().as_secs_f64().max(1e-9)
+                    } else {
+                        s.per_sec()
+                    };
+                    let _ = if rate >= 100.0 {
+                        write!(w, "{rate:.0} trials/s")
+                    } else {
+                        write!(w, "{rate:.1} trials/s")
+                    };
+                },
+            )
+            .with_key(
+                "eta_or_time",
+                |s: &ProgressState, w: &mut dyn std::fmt::Write| {
+                    let _ = if s.is_finished() {
+                        write!(w, "in {:#}", HumanDuration(s.elapsed()))
+                    } else if s.pos() == 0 {
+                        write!(w, "eta -")
+                    } else {
+                        write!(w, "eta {:#}", HumanDuration(s.eta()))
+                    };
+                },
+            )
+            .progress_chars("=> "),
     );
     bar.set_prefix(k.to_string());
     bar.set_position(done);
@@ -195,7 +264,17 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         let row = repeat
             .run_trial(elapsed())
             .map_err(|e| anyhow!("repeat {k}: {e}"))?;
-        bar.set_position(repeat.progress().trial);
+        let trial = repeat.progress().trial;
+        bar.set_position(trial);
+        if config.snapshots.contains(&trial) {
+            save_checkpoint(
+                &snapshot_path(&plan.dir, k, trial),
+                k,
+                seed,
+                elapsed(),
+                &repeat,
+            )?;
+        }
         if let Some(row) = row {
             save_checkpoint(&ckpt_path, k, seed, row.elapsed_s, &repeat)?;
             write_atomic(

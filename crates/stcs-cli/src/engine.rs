@@ -1,6 +1,6 @@
 //! From a validated config to concrete, statically typed engines.
 //!
-//! [`with_engine!`] matches (representation x environment) once and calls a
+//! `with_engine!` matches (representation x environment) once and calls a
 //! generic function with the concrete `Tcs<N, E>` type, so the per-trial
 //! loop is monomorphised: no trait objects inside it.
 

@@ -25,7 +25,7 @@ use std::path::{Path, PathBuf};
 const PANEL: (u32, u32) = (560, 600);
 /// Most path points drawn as the line (longer paths are thinned; marks are not).
 const MAX_LINE_POINTS: usize = 4000;
-/// Most [M] numbers written per panel (every dot is drawn).
+/// Most \[M\] numbers written per panel (every dot is drawn).
 const MAX_LABELS: usize = 25;
 
 /// Where a stage comes from.
@@ -327,7 +327,7 @@ fn polylines(points: &[(f64, f64)]) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
-/// The number written next to each [M] dot: formations within `near` of an
+/// The number written next to each \[M\] dot: formations within `near` of an
 /// earlier one share its label (`3`, `3-20` for a run, `3,5` or `3,5..`
 /// otherwise) and get none of their own, so piled-up dots stay
 /// readable; with more than [`MAX_LABELS`] groups only every few are numbered.

@@ -1,4 +1,4 @@
-//! [M] formation over a population of spiking classifiers, one thread.
+//! \[M\] formation over a population of spiking classifiers, one thread.
 //!
 //! `cargo bench -p stcs --bench match_set`
 //!

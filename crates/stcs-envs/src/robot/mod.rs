@@ -21,8 +21,8 @@
 //! it reverses [`RobotConfig::reverse_distance`] straight back (clipped at
 //! obstacles) *within the same agent step* (the reversal costs no agent
 //! steps), the bump counter rises, and the step returns
-//! `Outcome { forced_drop: true, .. }` so the engine drops `[A]` and forms a
-//! new `[M]`. A contact behind only blocks motion.
+//! `Outcome { forced_drop: true, .. }` so the engine drops `\[A\]` and forms a
+//! new `\[M\]`. A contact behind only blocks motion.
 //!
 //! **Observation** (six values, all "near / bright = high"): IR of sensors
 //! 0, 2, 5 as `value/1023` and light of sensors 0, 2, 5 as `(500 − LS)/490`

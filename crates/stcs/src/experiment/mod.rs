@@ -27,7 +27,7 @@
 //! environment has no static start or no optimum estimate. The trial at
 //! which the optimum was *reached* is the first metrics row whose window
 //! mean of exploit macro steps is within 5% of (at most 1.05 times)
-//! [`Optimum::macro_steps`].
+//! [`Optimum::macro_steps`](crate::env::Optimum::macro_steps).
 
 mod repeat;
 mod stats;

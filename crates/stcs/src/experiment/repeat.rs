@@ -118,7 +118,7 @@ pub struct MetricsRow {
     pub omega: f64,
     /// Mean prediction error.
     pub mean_error: f64,
-    /// Mean in-[A] action switches per exploit trial.
+    /// Mean in-\[A\] action switches per exploit trial.
     pub action_switches: f64,
     /// Wall seconds since the repeat started (the only non-deterministic field).
     pub elapsed_s: f64,

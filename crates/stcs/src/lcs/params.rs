@@ -22,9 +22,9 @@ pub enum RewardTime {
     /// `t_t` = agent steps so far in the trial (the paper's literal wording).
     AgentSteps,
     /// `t_t` = macro steps from the rewarded action set to the goal: every
-    /// macro step discounts by `exp(-phi)`, so the terminal [A] gets
-    /// `exp(-phi) r` and [A]-1 gets `exp(-phi) exp(-rho t_i) maxP`. In
-    /// expectation the first [A] of a trial of `K` macro steps still learns
+    /// macro step discounts by `exp(-phi)`, so the terminal \[A\] gets
+    /// `exp(-phi) r` and \[A\]-1 gets `exp(-phi) exp(-rho t_i) maxP`. In
+    /// expectation the first \[A\] of a trial of `K` macro steps still learns
     /// `exp(-phi K) r` (times the `rho` factors), as in the paper, but each
     /// set's target depends only on what happens *after* it (Markov), not
     /// on how long the trial took to get there (default).
@@ -47,19 +47,19 @@ pub enum GaClock {
 /// whose time stamps a GA resets. Parents always come from the surviving
 /// (updated) set.
 ///
-/// The drop-decision cycle prunes [A] (often to one or two members); with the
+/// The drop-decision cycle prunes \[A\] (often to one or two members); with the
 /// trigger on the pruned set every classifier carries its own GA clock, so
 /// the GA fires at almost every macro step and the population turns over
 /// every few dozen trials, long before classifiers gain experience
 /// (docs/LEARNING.md). Standard XCS runs the trigger on the niche, i.e. the
-/// action set as formed from [M]. `Formed` cuts the GA rate ~10x and keeps
+/// action set as formed from \[M\]. `Formed` cuts the GA rate ~10x and keeps
 /// networks at 1.3-1.5 hidden neurons (the paper's 1.65), but in our short
 /// runs it learned no better on the grid and worse on mountain car, so the
 /// default stays `Survivors` (docs/LEARNING.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Niche {
-    /// The action set as formed from [M], before the cycle pruned it.
+    /// The action set as formed from \[M\], before the cycle pruned it.
     Formed,
     /// The set that survived the drop-decision cycle (and was updated) (default).
     #[default]
@@ -126,8 +126,8 @@ pub struct Params {
     /// Which set the relative accuracy (fitness) is computed over. Only the
     /// survivors of the drop-decision cycle are updated; with `Survivors` a
     /// lone survivor gets relative accuracy 1 whatever its error, so fitness
-    /// stops measuring accuracy once the cycle prunes [A] to one member.
-    /// `Formed` shares accuracy over the action set as formed from [M] (the
+    /// stops measuring accuracy once the cycle prunes \[A\] to one member.
+    /// `Formed` shares accuracy over the action set as formed from \[M\] (the
     /// niche the survivors competed in), using the pruned members' current
     /// errors without updating them.
     pub fitness_niche: Niche,

@@ -1,7 +1,7 @@
-//! The population [P]: storage of macroclassifiers, insertion with
+//! The population \[P\]: storage of macroclassifiers, insertion with
 //! identity merging, and the Butz & Wilson deletion vote.
 //!
-//! Sets ([M], [A], [A]-1) are lists of indices into the population. Deleting
+//! Sets (\[M\], \[A\], \[A\]-1) are lists of indices into the population. Deleting
 //! a macroclassifier moves the last one into its slot, so every live set is
 //! passed to [`Population::delete_one`] to be fixed up.
 

@@ -1,12 +1,12 @@
 //! The TCS trial loop: match-set formation, the prediction array, action
 //! selection, the drop-decision cycle and the temporal reward.
 //!
-//! One trial is a chain of macro steps. A macro step forms [M] from the
+//! One trial is a chain of macro steps. A macro step forms \[M\] from the
 //! current state (every classifier processes it, advancing its own membrane
-//! state), picks a system action, forms [A] and lets [A] control the agent in
+//! state), picks a system action, forms \[A\] and lets \[A\] control the agent in
 //! the drop-decision cycle until it is dropped, `t_drop` agent steps pass, or
-//! the goal is reached. The set that was dropped becomes [A]-1 and is updated
-//! at the next [M] formation with `P = exp(-rho t_i) maxP`; at the goal [A] is
+//! the goal is reached. The set that was dropped becomes \[A\]-1 and is updated
+//! at the next \[M\] formation with `P = exp(-rho t_i) maxP`; at the goal \[A\] is
 //! updated with `P = exp(-phi t_t) r`.
 
 use crate::env::{scale_into, Environment};
@@ -33,9 +33,9 @@ pub enum TrialMode {
 /// Why action sets were dropped during a trial.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub struct DropCounts {
-    /// No member of [A] matched the new state.
+    /// No member of \[A\] matched the new state.
     pub no_match: usize,
-    /// [A] controlled the agent for `t_drop` agent steps.
+    /// \[A\] controlled the agent for `t_drop` agent steps.
     pub t_drop: usize,
     /// Some members matched and the roulette picked a non-matching one.
     pub partial_match: usize,
@@ -66,12 +66,12 @@ pub struct TrialReport {
     pub agent_steps: usize,
     /// Whether the goal was reached before the macro-step limit.
     pub reached_goal: bool,
-    /// Times the action of a persisting [A] changed (in-[A] action switches).
+    /// Times the action of a persisting \[A\] changed (in-\[A\] action switches).
     pub action_switches: usize,
     /// Drops by cause.
     pub drops: DropCounts,
     /// Actions that covering could not supply (no random network advocated
-    /// them within `covering_attempts`); they stay missing from that [M].
+    /// them within `covering_attempts`); they stay missing from that \[M\].
     pub covering_failures: usize,
     /// Classifiers created by covering.
     pub covered: usize,
@@ -121,9 +121,9 @@ struct Scratch {
     m: Vec<usize>,
     a: Vec<usize>,
     prev: Vec<usize>,
-    /// [A] as formed from [M] (before the cycle pruned it): the GA's niche.
+    /// \[A\] as formed from \[M\] (before the cycle pruned it): the GA's niche.
     a_formed: Vec<usize>,
-    /// [A]-1 as formed.
+    /// \[A\]-1 as formed.
     prev_formed: Vec<usize>,
     keep: Vec<usize>,
     pa: Vec<(f64, f64)>,
@@ -204,7 +204,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         &self.params
     }
 
-    /// Form [M] for a state already scaled to `[0, 1]`, without covering or
+    /// Form \[M\] for a state already scaled to `[0, 1]`, without covering or
     /// learning: every classifier processes `state` (advancing its membrane
     /// state) and the number that match and advocate an action is returned.
     /// For benchmarks and inspection.
@@ -453,13 +453,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         }
     }
 
-    /// Create classifiers for every action missing from [M]. An action no
+    /// Create classifiers for every action missing from \[M\]. An action no
     /// random network advocates within the bound stays missing (counted in the
     /// return value): in some states no network can (a spiking network is
-    /// silent for the first steps when every input is near 0). Only an [M]
+    /// silent for the first steps when every input is near 0). Only an \[M\]
     /// left empty is an error. Returns (failures, classifiers created).
     ///
-    /// `other` are the other live index sets ([A]-1 and its formed copy),
+    /// `other` are the other live index sets (\[A\]-1 and its formed copy),
     /// kept valid when covering deletes.
     fn cover(
         &mut self,
@@ -526,7 +526,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         Ok((failures, created))
     }
 
-    /// The prediction array over [M] (fitness-weighted mean prediction per
+    /// The prediction array over \[M\] (fitness-weighted mean prediction per
     /// action, `(sum F p, sum F)` in `pa`); returns the best value, if any action is present.
     fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [(f64, f64)]) -> Option<f64> {
         pa.iter_mut().for_each(|e| *e = (0.0, 0.0));
@@ -588,7 +588,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         best.map(|(a, _)| a)
     }
 
-    /// Pick a member of [A] by fitness-weighted payoff `F p(s)` (fitness
+    /// Pick a member of \[A\] by fitness-weighted payoff `F p(s)` (fitness
     /// alone if no weight is positive): roulette on explore, the best on exploit.
     fn pick_member(&mut self, set: &[usize], s: &[f64], explore: bool) -> usize {
         let cls = self.pop.classifiers();
@@ -651,7 +651,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
 
     /// Run the GA in `live[which]` (the surviving, updated set) if its
     /// trigger fires (returns whether it did). `live[formed]` is the same set
-    /// as formed from [M]; with `ga_niche = "formed"` the trigger and the
+    /// as formed from \[M\]; with `ga_niche = "formed"` the trigger and the
     /// time stamps use it, else `live[which]`. Every set in `live` is kept
     /// valid across deletions.
     fn run_ga_in(&mut self, which: usize, formed: usize, live: &mut [&mut Vec<usize>]) -> bool {

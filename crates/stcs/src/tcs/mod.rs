@@ -77,6 +77,11 @@ pub struct TrialReport {
     pub covered: usize,
     /// GA invocations (each creates two offspring).
     pub ga_events: usize,
+    /// Match sets that were empty even after covering (no network could
+    /// advocate any action in that state, e.g. the robot facing away from the
+    /// light in open space, where every input is near 0 and a spiking network
+    /// only produces (low, low)); a random action was taken instead.
+    pub empty_match_sets: usize,
     /// The path, when asked for.
     pub path: Option<Vec<PathPoint>>,
 }
@@ -84,16 +89,6 @@ pub struct TrialReport {
 /// An engine failure.
 #[derive(Debug, thiserror::Error)]
 pub enum TcsError {
-    /// Covering found no random network that matches and advocates *any*
-    /// action in this state, so the match set would stay empty.
-    #[error(
-        "covering gave up: no random network matched and advocated any action \
-         ({attempts} attempts per action; raise covering_attempts or change init)"
-    )]
-    Covering {
-        /// Attempts made.
-        attempts: usize,
-    },
     /// A static trial was asked for but the environment has no static start.
     #[error("this environment has no static start for stability trials")]
     NoStaticStart,
@@ -301,7 +296,10 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             // --- choose the system action, form [A]
             let mut action = match self.select_action(&sc.pa, explore) {
                 Some(a) => a,
-                None => self.rng.gen_range(0..self.env.n_actions()),
+                None => {
+                    report.empty_match_sets += 1;
+                    self.rng.gen_range(0..self.env.n_actions())
+                }
             };
             sc.a.clear();
             sc.a.extend(
@@ -517,11 +515,6 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                     &mut [&mut *m, &mut *o1, &mut *o2],
                 );
             }
-        }
-        if m.is_empty() {
-            return Err(TcsError::Covering {
-                attempts: self.params.covering_attempts,
-            });
         }
         Ok((failures, created))
     }

@@ -257,7 +257,7 @@ fn covering_gives_every_action_an_advocate() {
 }
 
 #[test]
-fn covering_bound_is_an_error_not_a_hang() {
+fn covering_is_bounded_and_an_uncoverable_state_does_not_stop_the_trial() {
     let p = Params {
         covering_attempts: 50,
         ..Params::default()
@@ -267,8 +267,13 @@ fn covering_bound_is_an_error_not_a_hang() {
     let mut env = ScriptEnv::new(3);
     env.decodes = false;
     let mut t: Tcs<Scripted, _> = Tcs::new(p, env, 9);
-    let e = t.trial(TrialMode::Explore, false).unwrap_err();
-    assert!(matches!(e, TcsError::Covering { attempts: 50, .. }));
+    // no network can ever advocate an action: every [M] stays empty, each
+    // covering attempt is bounded, the agent acts at random and the trial ends
+    let r = t.trial(TrialMode::Explore, false).unwrap();
+    assert!(r.reached_goal);
+    assert_eq!(r.empty_match_sets, r.macro_steps);
+    assert_eq!(r.covering_failures, 2 * r.macro_steps);
+    assert_eq!(t.population().len(), 0);
 }
 
 #[test]

@@ -610,16 +610,8 @@ impl Genome {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::net::test_rates;
     use crate::rng::rng_from_seed;
-
-    fn rates() -> Rates {
-        Rates {
-            mu: 0.5,
-            tau: 0.5,
-            psi: 0.5,
-            omega: 0.5,
-        }
-    }
 
     #[test]
     fn random_fully_connected_shape() {
@@ -649,7 +641,7 @@ mod tests {
             vec![w(0.0), w(1.0), w(2.0)],
             (10..19).map(|x| w(x as f64)).collect(),
             (20..29).map(|x| w(x as f64)).collect(),
-            rates(),
+            test_rates(),
         )
         .unwrap();
         // Find a seed whose index draw removes neuron 1.
@@ -715,7 +707,7 @@ mod tests {
             // 1 -> 1 self-loop only, and 0 -> 1.
             vec![None, None, Some(0.5), Some(0.5)],
             vec![Some(0.5), None, None, None, None, None],
-            rates(),
+            test_rates(),
         )
         .unwrap();
         let s = g.stats();
@@ -727,7 +719,7 @@ mod tests {
 
     #[test]
     fn invalid_parts_are_rejected() {
-        let bad = Genome::spiking(1, vec![], vec![], vec![], vec![], rates());
+        let bad = Genome::spiking(1, vec![], vec![], vec![], vec![], test_rates());
         assert_eq!(bad, Err(GenomeError::NoHidden));
         let bad = Genome::spiking(
             1,
@@ -735,10 +727,17 @@ mod tests {
             vec![Some(-0.5)],
             vec![None],
             vec![None; 3],
-            rates(),
+            test_rates(),
         );
         assert!(matches!(bad, Err(GenomeError::Weight { .. })));
-        let bad = Genome::mlp(1, vec![None], vec![None; 2], vec![0.5], [0.5; 3], rates());
+        let bad = Genome::mlp(
+            1,
+            vec![None],
+            vec![None; 2],
+            vec![0.5],
+            [0.5; 3],
+            test_rates(),
+        );
         assert!(matches!(
             bad,
             Err(GenomeError::Length {
@@ -746,7 +745,14 @@ mod tests {
                 ..
             })
         ));
-        let bad = Genome::mlp(1, vec![None], vec![None; 3], vec![1.5], [0.5; 3], rates());
+        let bad = Genome::mlp(
+            1,
+            vec![None],
+            vec![None; 3],
+            vec![1.5],
+            [0.5; 3],
+            test_rates(),
+        );
         assert!(matches!(
             bad,
             Err(GenomeError::Weight {
@@ -756,7 +762,7 @@ mod tests {
         ));
         let r = Rates {
             mu: f64::NAN,
-            ..rates()
+            ..test_rates()
         };
         let bad = Genome::mlp(1, vec![None], vec![None; 3], vec![0.5], [0.5; 3], r);
         assert!(matches!(bad, Err(GenomeError::Rate { name: "mu", .. })));

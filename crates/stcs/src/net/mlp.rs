@@ -38,23 +38,7 @@ fn dot(w: &[f64], x: &[f64]) -> f64 {
     w.iter().zip(x).fold(0.0, |acc, (w, x)| acc + w * x)
 }
 
-impl Serialize for Mlp {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.genome.serialize(serializer)
-    }
-}
-
-impl TryFrom<Genome> for Mlp {
-    type Error = GenomeError;
-
-    /// Fails with [`GenomeError::Kind`] for a spiking genome.
-    fn try_from(genome: Genome) -> Result<Self, GenomeError> {
-        if genome.kind() != GenomeKind::Mlp {
-            return Err(GenomeError::Kind("not an MLP genome"));
-        }
-        Ok(Self::build(genome))
-    }
-}
+genome_backed!(Mlp, GenomeKind::Mlp, "not an MLP genome");
 
 impl Mlp {
     /// An MLP from explicit parts, validated; see [`Genome::mlp`] for the layout.
@@ -75,11 +59,6 @@ impl Mlp {
             rates,
         )
         .map(Self::build)
-    }
-
-    /// The genome.
-    pub fn genome(&self) -> &Genome {
-        &self.genome
     }
 
     /// The three output activations (in `(0, 1)`) for `input`.
@@ -156,42 +135,13 @@ impl Network for Mlp {
         }
     }
 
-    fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
-        let mut genome = self.genome.clone();
-        genome.mutate(params, rng);
-        *self = Self::build(genome);
-    }
-
-    fn stats(&self) -> NetworkStats {
-        self.genome.stats()
-    }
-
-    fn rates(&self) -> Rates {
-        self.genome.rates()
-    }
-
-    fn same_genome(&self, other: &Self) -> bool {
-        self.genome == other.genome
-    }
-
-    fn n_inputs(&self) -> usize {
-        self.n_in
-    }
+    genome_network_methods!();
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rng::rng_from_seed;
-
-    fn rates() -> Rates {
-        Rates {
-            mu: 0.5,
-            tau: 0.5,
-            psi: 0.5,
-            omega: 0.5,
-        }
-    }
 
     #[test]
     fn hand_computed_outputs() {
@@ -203,7 +153,7 @@ mod tests {
             vec![Some(1.0), Some(-1.0), None, Some(0.5), Some(-0.2), None],
             vec![0.1, 0.2],
             [0.0, 0.4, 1.0],
-            rates(),
+            test_rates(),
         )
         .unwrap();
         let s = |z: f64| 1.0 / (1.0 + (-z).exp());
@@ -230,8 +180,15 @@ mod tests {
     #[test]
     fn threshold_is_strict() {
         // No connections, zero output biases: every output is exactly 0.5.
-        let mut net =
-            Mlp::from_parts(1, vec![None], vec![None; 3], vec![0.0], [0.0; 3], rates()).unwrap();
+        let mut net = Mlp::from_parts(
+            1,
+            vec![None],
+            vec![None; 3],
+            vec![0.0],
+            [0.0; 3],
+            test_rates(),
+        )
+        .unwrap();
         assert_eq!(net.outputs(&[1.0]), [0.5; 3]);
         assert_eq!(
             net.activate(&[1.0], &NetParams::default()),

@@ -10,6 +10,69 @@
 //!
 //! This module knows nothing of classifier systems.
 
+/// The parts of a network type that only store, check or expose its
+/// [`Genome`]: serialisation as the genome, `TryFrom<Genome>` that fails with
+/// [`GenomeError::Kind`] (message `$wrong`) for a genome of another kind, and
+/// the `genome()` accessor. The type has a `genome: Genome` field and a
+/// `fn build(Genome) -> Self`.
+macro_rules! genome_backed {
+    ($net:ty, $kind:expr, $wrong:literal) => {
+        impl Serialize for $net {
+            fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
+                self.genome.serialize(serializer)
+            }
+        }
+
+        impl TryFrom<Genome> for $net {
+            type Error = GenomeError;
+
+            /// Fails with [`GenomeError::Kind`] for a genome of another kind.
+            fn try_from(genome: Genome) -> Result<Self, GenomeError> {
+                if genome.kind() != $kind {
+                    return Err(GenomeError::Kind($wrong));
+                }
+                Ok(Self::build(genome))
+            }
+        }
+
+        impl $net {
+            /// The genome.
+            pub fn genome(&self) -> &Genome {
+                &self.genome
+            }
+        }
+    };
+}
+
+/// The [`Network`] methods that only read or rebuild the genome, for use
+/// inside `impl Network for ...` of a type as in `genome_backed!` that also
+/// has an `n_in: usize` field.
+macro_rules! genome_network_methods {
+    () => {
+        fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
+            let mut genome = self.genome.clone();
+            genome.mutate(params, rng);
+            *self = Self::build(genome);
+        }
+
+        fn stats(&self) -> NetworkStats {
+            self.genome.stats()
+        }
+
+        fn rates(&self) -> Rates {
+            self.genome.rates()
+        }
+
+        fn same_genome(&self, other: &Self) -> bool {
+            self.genome == other.genome
+        }
+
+        fn n_inputs(&self) -> usize {
+            self.n_in
+        }
+    };
+}
+
 mod genome;
 mod mlp;
 mod spiking;
@@ -182,4 +245,15 @@ pub trait Network: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 
 
     /// Number of inputs.
     fn n_inputs(&self) -> usize;
+}
+
+/// The self-adaptive rates all set to `0.5`, for the unit tests.
+#[cfg(test)]
+fn test_rates() -> Rates {
+    Rates {
+        mu: 0.5,
+        tau: 0.5,
+        psi: 0.5,
+        omega: 0.5,
+    }
 }

@@ -85,23 +85,7 @@ fn gate(w: f64, spike: u64) -> f64 {
     f64::from_bits(w.to_bits() & spike)
 }
 
-impl Serialize for Spiking {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.genome.serialize(serializer)
-    }
-}
-
-impl TryFrom<Genome> for Spiking {
-    type Error = GenomeError;
-
-    /// Fails with [`GenomeError::Kind`] for an MLP genome.
-    fn try_from(genome: Genome) -> Result<Self, GenomeError> {
-        if genome.kind() != GenomeKind::Spiking {
-            return Err(GenomeError::Kind("not a spiking genome"));
-        }
-        Ok(Self::build(genome))
-    }
-}
+genome_backed!(Spiking, GenomeKind::Spiking, "not a spiking genome");
 
 impl Spiking {
     /// A spiking network from explicit parts, validated; see [`Genome::spiking`]
@@ -123,11 +107,6 @@ impl Spiking {
             rates,
         )
         .map(Self::build)
-    }
-
-    /// The genome.
-    pub fn genome(&self) -> &Genome {
-        &self.genome
     }
 
     /// Membrane potentials of the input, hidden and output neurons.
@@ -320,27 +299,7 @@ impl Network for Spiking {
         }
     }
 
-    fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
-        let mut genome = self.genome.clone();
-        genome.mutate(params, rng);
-        *self = Self::build(genome);
-    }
-
-    fn stats(&self) -> NetworkStats {
-        self.genome.stats()
-    }
-
-    fn rates(&self) -> Rates {
-        self.genome.rates()
-    }
-
-    fn same_genome(&self, other: &Self) -> bool {
-        self.genome == other.genome
-    }
-
-    fn n_inputs(&self) -> usize {
-        self.n_in
-    }
+    genome_network_methods!();
 }
 
 #[cfg(test)]
@@ -351,19 +310,18 @@ mod tests {
     const E: NeuronKind = NeuronKind::Excitatory;
     const I: NeuronKind = NeuronKind::Inhibitory;
 
-    fn rates() -> Rates {
-        Rates {
-            mu: 0.5,
-            tau: 0.5,
-            psi: 0.5,
-            omega: 0.5,
-        }
-    }
-
     /// One input, one hidden neuron, the given input->hidden weight and
     /// hidden->output weights, no recurrence.
     fn chain(w_in: Option<f64>, w_out: [Option<f64>; 3]) -> Spiking {
-        Spiking::from_parts(1, vec![E], vec![w_in], vec![None], w_out.to_vec(), rates()).unwrap()
+        Spiking::from_parts(
+            1,
+            vec![E],
+            vec![w_in],
+            vec![None],
+            w_out.to_vec(),
+            test_rates(),
+        )
+        .unwrap()
     }
 
     fn one_step() -> NetParams {
@@ -440,7 +398,7 @@ mod tests {
             vec![Some(1.0), Some(0.5)],
             vec![None; 4],
             vec![Some(1.0), Some(1.0), Some(0.5), None, None, None],
-            rates(),
+            test_rates(),
         )
         .unwrap();
         let p = NetParams::default();
@@ -490,7 +448,7 @@ mod tests {
                 vec![Some(1.0), Some(1.0)],
                 vec![None; 4],
                 vec![Some(1.0), Some(0.8), None, None, None, None],
-                rates(),
+                test_rates(),
             )
             .unwrap()
         };
@@ -509,7 +467,7 @@ mod tests {
             vec![Some(1.0)],
             vec![None],
             vec![Some(1.0), None, None],
-            rates(),
+            test_rates(),
         )
         .unwrap();
         neg.activate(&[1.0], &p);
@@ -528,7 +486,7 @@ mod tests {
             vec![Some(1.0), None],
             vec![None, None, Some(1.0), None],
             vec![None; 6],
-            rates(),
+            test_rates(),
         )
         .unwrap();
         let p = one_step();
@@ -588,9 +546,15 @@ mod tests {
     #[test]
     fn zero_inputs_still_work() {
         let p = NetParams::default();
-        let mut net =
-            Spiking::from_parts(0, vec![E], vec![], vec![None], vec![Some(1.0); 3], rates())
-                .unwrap();
+        let mut net = Spiking::from_parts(
+            0,
+            vec![E],
+            vec![],
+            vec![None],
+            vec![Some(1.0); 3],
+            test_rates(),
+        )
+        .unwrap();
         net.activate(&[], &p);
         // The hidden neuron integrated `a` each step (and fired at step 4).
         assert!((net.m_hidden[0] - 0.3).abs() < 1e-12);

@@ -188,42 +188,31 @@ fn determinism<N: HasGenome>(
     Ok(())
 }
 
-proptest! {
-    #[test]
-    fn spiking_invariants(n_in in 1usize..=6, init in init_spec(), params in net_params(),
-                          seed: u64, mutations in 1usize..=25) {
-        invariants::<Spiking>(n_in, init, params, seed, mutations)?;
-    }
+/// A proptest per network kind for each check, both with the same strategies.
+macro_rules! for_both_kinds {
+    ($($check:ident: $spiking:ident, $mlp:ident, mutations in $mutations:expr;)*) => {
+        proptest! {
+            $(
+                #[test]
+                fn $spiking(n_in in 1usize..=6, init in init_spec(), params in net_params(),
+                            seed: u64, mutations in $mutations) {
+                    $check::<Spiking>(n_in, init, params, seed, mutations)?;
+                }
 
-    #[test]
-    fn mlp_invariants(n_in in 1usize..=6, init in init_spec(), params in net_params(),
-                      seed: u64, mutations in 1usize..=25) {
-        invariants::<Mlp>(n_in, init, params, seed, mutations)?;
-    }
+                #[test]
+                fn $mlp(n_in in 1usize..=6, init in init_spec(), params in net_params(),
+                        seed: u64, mutations in $mutations) {
+                    $check::<Mlp>(n_in, init, params, seed, mutations)?;
+                }
+            )*
+        }
+    };
+}
 
-    #[test]
-    fn spiking_round_trip(n_in in 1usize..=6, init in init_spec(), params in net_params(),
-                          seed: u64, mutations in 0usize..=10) {
-        round_trip::<Spiking>(n_in, init, params, seed, mutations)?;
-    }
-
-    #[test]
-    fn mlp_round_trip(n_in in 1usize..=6, init in init_spec(), params in net_params(),
-                      seed: u64, mutations in 0usize..=10) {
-        round_trip::<Mlp>(n_in, init, params, seed, mutations)?;
-    }
-
-    #[test]
-    fn spiking_determinism(n_in in 1usize..=6, init in init_spec(), params in net_params(),
-                           seed: u64, mutations in 0usize..=10) {
-        determinism::<Spiking>(n_in, init, params, seed, mutations)?;
-    }
-
-    #[test]
-    fn mlp_determinism(n_in in 1usize..=6, init in init_spec(), params in net_params(),
-                       seed: u64, mutations in 0usize..=10) {
-        determinism::<Mlp>(n_in, init, params, seed, mutations)?;
-    }
+for_both_kinds! {
+    invariants: spiking_invariants, mlp_invariants, mutations in 1usize..=25;
+    round_trip: spiking_round_trip, mlp_round_trip, mutations in 0usize..=10;
+    determinism: spiking_determinism, mlp_determinism, mutations in 0usize..=10;
 }
 
 /// Networks are shared across threads by the engine.

@@ -423,17 +423,7 @@ impl Environment for GridWorld {
     }
 
     fn set_true_state(&mut self, state: &[f64], obs: &mut [f64]) -> Result<(), StateError> {
-        if state.len() != 2 {
-            return Err(StateError(format!(
-                "grid world state has 2 values (x, y), got {}",
-                state.len()
-            )));
-        }
-        for (name, &v) in NAMES.iter().zip(state) {
-            if !(0.0..=1.0).contains(&v) {
-                return Err(StateError(format!("{name} = {v} is not in [0, 1]")));
-            }
-        }
+        crate::check_state("grid world", &NAMES, &self.bounds, state)?;
         self.axes = [Axis::at(state[0]), Axis::at(state[1])];
         obs[..2].copy_from_slice(state);
         Ok(())

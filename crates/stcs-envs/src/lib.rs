@@ -43,6 +43,31 @@ pub fn macro_steps_for(agent_steps: usize, t_drop: usize) -> usize {
     agent_steps.div_ceil(t_drop)
 }
 
+/// Check a true state for [`Environment::set_true_state`]: one value per
+/// name, each inside its `(low, high)` bounds (inclusive; NaN is outside).
+/// `task` names the environment in the error.
+fn check_state(
+    task: &str,
+    names: &[&str],
+    bounds: &[(f64, f64)],
+    state: &[f64],
+) -> Result<(), StateError> {
+    if state.len() != names.len() {
+        return Err(StateError(format!(
+            "{task} state has {} values ({}), got {}",
+            names.len(),
+            names.join(", "),
+            state.len()
+        )));
+    }
+    for ((name, &v), &(lo, hi)) in names.iter().zip(state).zip(bounds) {
+        if !(lo..=hi).contains(&v) {
+            return Err(StateError(format!("{name} = {v} is not in [{lo}, {hi}]")));
+        }
+    }
+    Ok(())
+}
+
 /// One row of a [`trace`]: the true state *after* the step's action.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TraceRow {

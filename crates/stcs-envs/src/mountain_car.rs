@@ -240,20 +240,7 @@ impl Environment for MountainCar {
     }
 
     fn set_true_state(&mut self, state: &[f64], obs: &mut [f64]) -> Result<(), StateError> {
-        if state.len() != 2 {
-            return Err(StateError(format!(
-                "mountain car state has 2 values (position, velocity), got {}",
-                state.len()
-            )));
-        }
-        for (i, (&v, &(lo, hi))) in state.iter().zip(&self.bounds).enumerate() {
-            if !(lo..=hi).contains(&v) {
-                return Err(StateError(format!(
-                    "{} = {v} is not in [{lo}, {hi}]",
-                    NAMES[i]
-                )));
-            }
-        }
+        crate::check_state("mountain car", &NAMES, &self.bounds, state)?;
         self.x = state[0];
         self.v = state[1];
         obs[..2].copy_from_slice(state);

@@ -91,6 +91,25 @@ pub struct World {
     obstacle: Rect,
 }
 
+/// Distance along a unit direction `(dx, dy)` from `(ox, oy)` to the first
+/// of the lines `x = ±a`, `y = ±a` ahead, capped at `max`: the walls, for a
+/// point (`a = ARENA_HALF`) or a disc of radius `r` (`a = ARENA_HALF - r`).
+#[inline]
+fn walls_distance(a: f64, ox: f64, oy: f64, dx: f64, dy: f64, max: f64) -> f64 {
+    let mut t = max;
+    if dx > 0.0 {
+        t = t.min((a - ox) / dx);
+    } else if dx < 0.0 {
+        t = t.min((-a - ox) / dx);
+    }
+    if dy > 0.0 {
+        t = t.min((a - oy) / dy);
+    } else if dy < 0.0 {
+        t = t.min((-a - oy) / dy);
+    }
+    t
+}
+
 impl World {
     /// An arena with the central box `[-box_half, box_half]²`.
     pub fn new(box_half: f64) -> Self {
@@ -152,18 +171,7 @@ impl World {
     /// Distance along a unit direction `(dx, dy)` from `(ox, oy)` to the first
     /// wall or box face, capped at `max`.
     pub fn ray(&self, ox: f64, oy: f64, dx: f64, dy: f64, max: f64) -> f64 {
-        let mut t = max;
-        let a = ARENA_HALF;
-        if dx > 0.0 {
-            t = t.min((a - ox) / dx);
-        } else if dx < 0.0 {
-            t = t.min((-a - ox) / dx);
-        }
-        if dy > 0.0 {
-            t = t.min((a - oy) / dy);
-        } else if dy < 0.0 {
-            t = t.min((-a - oy) / dy);
-        }
+        let t = walls_distance(ARENA_HALF, ox, oy, dx, dy, max);
         t.min(self.obstacle.ray_hit(ox, oy, dx, dy)).max(0.0)
     }
 
@@ -171,18 +179,7 @@ impl World {
     /// unit direction `(dx, dy)` before it touches a wall or the box, capped
     /// at `max`. The disc is assumed clear at the start.
     pub fn free_distance(&self, ox: f64, oy: f64, dx: f64, dy: f64, r: f64, max: f64) -> f64 {
-        let mut t = max;
-        let a = ARENA_HALF - r;
-        if dx > 0.0 {
-            t = t.min((a - ox) / dx);
-        } else if dx < 0.0 {
-            t = t.min((-a - ox) / dx);
-        }
-        if dy > 0.0 {
-            t = t.min((a - oy) / dy);
-        } else if dy < 0.0 {
-            t = t.min((-a - oy) / dy);
-        }
+        let t = walls_distance(ARENA_HALF - r, ox, oy, dx, dy, max);
         t.min(self.box_distance(ox, oy, dx, dy, r)).max(0.0)
     }
 

@@ -49,6 +49,15 @@ fn run<N: Network, E: Environment>(env: E, p: Params, trials: usize, seed: u64) 
     }
 }
 
+/// [`run`] with spiking networks if `spiking`, else with MLPs.
+fn run_kind<E: Environment>(spiking: bool, env: E, p: Params, trials: usize, seed: u64) {
+    if spiking {
+        run::<Spiking, E>(env, p, trials, seed)
+    } else {
+        run::<Mlp, E>(env, p, trials, seed)
+    }
+}
+
 fn main() {
     let a: Vec<String> = std::env::args().collect();
     let task = a[1].as_str();
@@ -64,8 +73,9 @@ fn main() {
     let mut p: Params = toml::from_str(&extra).expect("P: TOML parameters");
     p.population = pop;
     p.t_drop = t_drop;
-    match (task, kind) {
-        ("grid", "spiking") => run::<Spiking, _>(
+    match task {
+        "grid" => run_kind(
+            kind == "spiking",
             GridWorld::new(GridWorldConfig {
                 step,
                 ..Default::default()
@@ -75,23 +85,9 @@ fn main() {
             trials,
             seed,
         ),
-        ("grid", _) => run::<Mlp, _>(
-            GridWorld::new(GridWorldConfig {
-                step,
-                ..Default::default()
-            })
-            .unwrap(),
-            p,
-            trials,
-            seed,
-        ),
-        ("mc", "spiking") => run::<Spiking, _>(
-            MountainCar::new(MountainCarConfig::default()).unwrap(),
-            p,
-            trials,
-            seed,
-        ),
-        _ => run::<Mlp, _>(
+        // Any other task is the mountain car; a spiking one only for "mc".
+        _ => run_kind(
+            task == "mc" && kind == "spiking",
             MountainCar::new(MountainCarConfig::default()).unwrap(),
             p,
             trials,

@@ -610,7 +610,7 @@ impl Genome {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::net::test_rates;
+    use crate::net::rates;
     use crate::rng::rng_from_seed;
 
     #[test]
@@ -641,7 +641,7 @@ mod tests {
             vec![w(0.0), w(1.0), w(2.0)],
             (10..19).map(|x| w(x as f64)).collect(),
             (20..29).map(|x| w(x as f64)).collect(),
-            test_rates(),
+            rates(),
         )
         .unwrap();
         // Find a seed whose index draw removes neuron 1.
@@ -707,7 +707,7 @@ mod tests {
             // 1 -> 1 self-loop only, and 0 -> 1.
             vec![None, None, Some(0.5), Some(0.5)],
             vec![Some(0.5), None, None, None, None, None],
-            test_rates(),
+            rates(),
         )
         .unwrap();
         let s = g.stats();
@@ -719,7 +719,7 @@ mod tests {
 
     #[test]
     fn invalid_parts_are_rejected() {
-        let bad = Genome::spiking(1, vec![], vec![], vec![], vec![], test_rates());
+        let bad = Genome::spiking(1, vec![], vec![], vec![], vec![], rates());
         assert_eq!(bad, Err(GenomeError::NoHidden));
         let bad = Genome::spiking(
             1,
@@ -727,17 +727,10 @@ mod tests {
             vec![Some(-0.5)],
             vec![None],
             vec![None; 3],
-            test_rates(),
+            rates(),
         );
         assert!(matches!(bad, Err(GenomeError::Weight { .. })));
-        let bad = Genome::mlp(
-            1,
-            vec![None],
-            vec![None; 2],
-            vec![0.5],
-            [0.5; 3],
-            test_rates(),
-        );
+        let bad = Genome::mlp(1, vec![None], vec![None; 2], vec![0.5], [0.5; 3], rates());
         assert!(matches!(
             bad,
             Err(GenomeError::Length {
@@ -745,14 +738,7 @@ mod tests {
                 ..
             })
         ));
-        let bad = Genome::mlp(
-            1,
-            vec![None],
-            vec![None; 3],
-            vec![1.5],
-            [0.5; 3],
-            test_rates(),
-        );
+        let bad = Genome::mlp(1, vec![None], vec![None; 3], vec![1.5], [0.5; 3], rates());
         assert!(matches!(
             bad,
             Err(GenomeError::Weight {
@@ -762,7 +748,7 @@ mod tests {
         ));
         let r = Rates {
             mu: f64::NAN,
-            ..test_rates()
+            ..rates()
         };
         let bad = Genome::mlp(1, vec![None], vec![None; 3], vec![0.5], [0.5; 3], r);
         assert!(matches!(bad, Err(GenomeError::Rate { name: "mu", .. })));

@@ -112,15 +112,6 @@ impl Mlp {
 impl Network for Mlp {
     const KIND: &'static str = "mlp";
 
-    fn random<R: Rng + ?Sized>(
-        n_in: usize,
-        init: &InitSpec,
-        _params: &NetParams,
-        rng: &mut R,
-    ) -> Self {
-        Self::build(Genome::random(GenomeKind::Mlp, n_in, init, rng))
-    }
-
     /// A no-op: an MLP has no state.
     fn reset(&mut self) {}
 
@@ -135,7 +126,7 @@ impl Network for Mlp {
         }
     }
 
-    genome_network_methods!();
+    genome_network_methods!(GenomeKind::Mlp);
 }
 
 #[cfg(test)]
@@ -153,7 +144,7 @@ mod tests {
             vec![Some(1.0), Some(-1.0), None, Some(0.5), Some(-0.2), None],
             vec![0.1, 0.2],
             [0.0, 0.4, 1.0],
-            test_rates(),
+            rates(),
         )
         .unwrap();
         let s = |z: f64| 1.0 / (1.0 + (-z).exp());
@@ -180,15 +171,8 @@ mod tests {
     #[test]
     fn threshold_is_strict() {
         // No connections, zero output biases: every output is exactly 0.5.
-        let mut net = Mlp::from_parts(
-            1,
-            vec![None],
-            vec![None; 3],
-            vec![0.0],
-            [0.0; 3],
-            test_rates(),
-        )
-        .unwrap();
+        let mut net =
+            Mlp::from_parts(1, vec![None], vec![None; 3], vec![0.0], [0.0; 3], rates()).unwrap();
         assert_eq!(net.outputs(&[1.0]), [0.5; 3]);
         assert_eq!(
             net.activate(&[1.0], &NetParams::default()),

@@ -44,11 +44,20 @@ macro_rules! genome_backed {
     };
 }
 
-/// The [`Network`] methods that only read or rebuild the genome, for use
-/// inside `impl Network for ...` of a type as in `genome_backed!` that also
-/// has an `n_in: usize` field.
+/// The [`Network`] methods that only build, read or rebuild the genome (of
+/// kind `$kind`), for use inside `impl Network for ...` of a type as in
+/// `genome_backed!` that also has an `n_in: usize` field.
 macro_rules! genome_network_methods {
-    () => {
+    ($kind:expr) => {
+        fn random<R: Rng + ?Sized>(
+            n_in: usize,
+            init: &InitSpec,
+            _params: &NetParams,
+            rng: &mut R,
+        ) -> Self {
+            Self::build(Genome::random($kind, n_in, init, rng))
+        }
+
         fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
             let mut genome = self.genome.clone();
             genome.mutate(params, rng);
@@ -249,7 +258,7 @@ pub trait Network: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 
 
 /// The self-adaptive rates all set to `0.5`, for the unit tests.
 #[cfg(test)]
-fn test_rates() -> Rates {
+fn rates() -> Rates {
     Rates {
         mu: 0.5,
         tau: 0.5,

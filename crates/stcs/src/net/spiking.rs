@@ -215,24 +215,20 @@ impl Spiking {
         for i in 0..n_in {
             w_in.extend((0..h).map(|j| w(&genome.input_hidden()[j * n_in + i])));
         }
-        let w_rec = genome
-            .hidden_hidden()
-            .chunks_exact(h)
-            .flat_map(|row| {
-                row.iter()
-                    .zip(genome.neurons())
-                    .map(|(s, k)| k.sign() * w(s))
-            })
-            .collect();
-        let w_out = genome
-            .hidden_output()
-            .chunks_exact(h)
-            .flat_map(|row| {
-                row.iter()
-                    .zip(genome.neurons())
-                    .map(|(s, k)| k.sign() * w(s))
-            })
-            .collect();
+        // Target-major rows of `h` sites from the hidden neurons, each
+        // weight signed by its presynaptic neuron's type.
+        let signed = |sites: &[Option<f64>]| -> Vec<f64> {
+            sites
+                .chunks_exact(h)
+                .flat_map(|row| {
+                    row.iter()
+                        .zip(genome.neurons())
+                        .map(|(s, k)| k.sign() * w(s))
+                })
+                .collect()
+        };
+        let w_rec = signed(genome.hidden_hidden());
+        let w_out = signed(genome.hidden_output());
         Spiking {
             genome,
             n_in,
@@ -252,15 +248,6 @@ impl Spiking {
 
 impl Network for Spiking {
     const KIND: &'static str = "spiking";
-
-    fn random<R: Rng + ?Sized>(
-        n_in: usize,
-        init: &InitSpec,
-        _params: &NetParams,
-        rng: &mut R,
-    ) -> Self {
-        Self::build(Genome::random(GenomeKind::Spiking, n_in, init, rng))
-    }
 
     fn reset(&mut self) {
         self.s_prev.fill(0);
@@ -299,7 +286,7 @@ impl Network for Spiking {
         }
     }
 
-    genome_network_methods!();
+    genome_network_methods!(GenomeKind::Spiking);
 }
 
 #[cfg(test)]
@@ -313,15 +300,7 @@ mod tests {
     /// One input, one hidden neuron, the given input->hidden weight and
     /// hidden->output weights, no recurrence.
     fn chain(w_in: Option<f64>, w_out: [Option<f64>; 3]) -> Spiking {
-        Spiking::from_parts(
-            1,
-            vec![E],
-            vec![w_in],
-            vec![None],
-            w_out.to_vec(),
-            test_rates(),
-        )
-        .unwrap()
+        Spiking::from_parts(1, vec![E], vec![w_in], vec![None], w_out.to_vec(), rates()).unwrap()
     }
 
     fn one_step() -> NetParams {
@@ -398,7 +377,7 @@ mod tests {
             vec![Some(1.0), Some(0.5)],
             vec![None; 4],
             vec![Some(1.0), Some(1.0), Some(0.5), None, None, None],
-            test_rates(),
+            rates(),
         )
         .unwrap();
         let p = NetParams::default();
@@ -448,7 +427,7 @@ mod tests {
                 vec![Some(1.0), Some(1.0)],
                 vec![None; 4],
                 vec![Some(1.0), Some(0.8), None, None, None, None],
-                test_rates(),
+                rates(),
             )
             .unwrap()
         };
@@ -467,7 +446,7 @@ mod tests {
             vec![Some(1.0)],
             vec![None],
             vec![Some(1.0), None, None],
-            test_rates(),
+            rates(),
         )
         .unwrap();
         neg.activate(&[1.0], &p);
@@ -486,7 +465,7 @@ mod tests {
             vec![Some(1.0), None],
             vec![None, None, Some(1.0), None],
             vec![None; 6],
-            test_rates(),
+            rates(),
         )
         .unwrap();
         let p = one_step();
@@ -546,15 +525,9 @@ mod tests {
     #[test]
     fn zero_inputs_still_work() {
         let p = NetParams::default();
-        let mut net = Spiking::from_parts(
-            0,
-            vec![E],
-            vec![],
-            vec![None],
-            vec![Some(1.0); 3],
-            test_rates(),
-        )
-        .unwrap();
+        let mut net =
+            Spiking::from_parts(0, vec![E], vec![], vec![None], vec![Some(1.0); 3], rates())
+                .unwrap();
         net.activate(&[], &p);
         // The hidden neuron integrated `a` each step (and fired at step 4).
         assert!((net.m_hidden[0] - 0.3).abs() < 1e-12);

@@ -248,21 +248,32 @@ fn bits(a: stcs::net::Activation) -> u8 {
     u8::from(a.out1) | (u8::from(a.out2) << 1) | (u8::from(a.dont_match) << 2)
 }
 
+/// The network of the golden tests: seeded with `seed`, 2 inputs, 3 fully
+/// connected hidden neurons, mutated once, default parameters.
+fn golden_net<N: HasGenome>(seed: u64) -> N {
+    let init = InitSpec {
+        hidden: 3,
+        connection_prob: 1.0,
+    };
+    mutated(2, &init, &NetParams::default(), seed, 1)
+}
+
+/// The output bits of `net` on [`GOLDEN_INPUTS`], in order, default parameters.
+fn golden_bits<N: Network>(net: &mut N) -> Vec<u8> {
+    let p = NetParams::default();
+    GOLDEN_INPUTS
+        .iter()
+        .map(|x| bits(net.activate(x, &p)))
+        .collect()
+}
+
 /// Value stability: seed 16, a once-mutated spiking network and its activations
 /// on a fixed input sequence. A change here changes every run's results;
 /// make it on purpose and say why in the commit.
 #[test]
 fn golden_spiking() {
-    let p = NetParams::default();
-    let init = InitSpec {
-        hidden: 3,
-        connection_prob: 1.0,
-    };
-    let mut net: Spiking = mutated(2, &init, &p, 16, 1);
-    let got: Vec<u8> = GOLDEN_INPUTS
-        .iter()
-        .map(|x| bits(net.activate(x, &p)))
-        .collect();
+    let mut net: Spiking = golden_net(16);
+    let got = golden_bits(&mut net);
     let s = net.stats();
     assert_eq!((s.hidden, s.connected_hidden, s.connections), (3, 3, 20));
     assert_eq!(got, [0, 3, 5, 3, 1, 3]);
@@ -271,12 +282,7 @@ fn golden_spiking() {
 /// Value stability of the MLP (seed 10, see [`golden_spiking`]).
 #[test]
 fn golden_mlp() {
-    let p = NetParams::default();
-    let init = InitSpec {
-        hidden: 3,
-        connection_prob: 1.0,
-    };
-    let mut net: Mlp = mutated(2, &init, &p, 10, 1);
+    let mut net: Mlp = golden_net(10);
     let got: Vec<[f64; 3]> = GOLDEN_INPUTS.iter().map(|x| net.outputs(x)).collect();
     let s = net.stats();
     assert_eq!((s.hidden, s.connected_hidden, s.connections), (4, 3, 15));
@@ -293,9 +299,6 @@ fn golden_mlp() {
     for (g, e) in got.iter().flatten().zip(expected.iter().flatten()) {
         assert!((g - e).abs() < 1e-12, "{got:?}");
     }
-    let flags: Vec<u8> = GOLDEN_INPUTS
-        .iter()
-        .map(|x| bits(net.activate(x, &p)))
-        .collect();
+    let flags = golden_bits(&mut net);
     assert_eq!(flags, [5, 6, 6, 4, 5, 5]);
 }

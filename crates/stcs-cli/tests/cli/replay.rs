@@ -9,6 +9,28 @@ fn nonempty(p: &Path, min: u64) {
     assert!(len > min, "{} missing or small ({len} bytes)", p.display());
 }
 
+/// A one-repeat smoke run of `trials` trials into `out`, with snapshots at
+/// the trials of the TOML list `snapshots`.
+fn smoke_run(dir: &Path, out: &str, trials: &str, snapshots: &str) {
+    let snapshots = format!("snapshots={snapshots}");
+    ok(
+        dir,
+        &[
+            "run",
+            "smoke",
+            "--quiet",
+            "--out",
+            out,
+            "--trials",
+            trials,
+            "--repeats",
+            "1",
+            "--set",
+            &snapshots,
+        ],
+    );
+}
+
 #[test]
 fn replay_after_a_tiny_robot_run() {
     let t = tempfile::tempdir().unwrap();
@@ -29,38 +51,23 @@ fn replay_after_a_tiny_robot_run() {
     // Replays only read: the snapshots and checkpoint are unchanged, and a
     // second replay draws the same picture.
     let snap = std::fs::read(t.path().join("r/repeat-1/snapshot-4.json")).unwrap();
-    ok(
-        t.path(),
-        &[
-            "replay",
-            "r",
-            "--repeat",
-            "1",
-            "--trials",
-            "4,6",
-            "--out",
-            "pics/one.svg",
-        ],
-    );
+    // Trials 4 and 6 of repeat 1 to `out`; returns stdout.
+    let replay_4_6 = |out: &str| {
+        ok(
+            t.path(),
+            &[
+                "replay", "r", "--repeat", "1", "--trials", "4,6", "--out", out,
+            ],
+        )
+    };
+    replay_4_6("pics/one.svg");
     assert_eq!(
         std::fs::read(t.path().join("r/repeat-1/snapshot-4.json")).unwrap(),
         snap
     );
     nonempty(&t.path().join("pics/one.svg"), 1000);
     nonempty(&t.path().join("pics/one.png"), 1000);
-    let again = ok(
-        t.path(),
-        &[
-            "replay",
-            "r",
-            "--repeat",
-            "1",
-            "--trials",
-            "4,6",
-            "--out",
-            "pics/two.png",
-        ],
-    );
+    let again = replay_4_6("pics/two.png");
     assert_eq!(
         std::fs::read(t.path().join("pics/one.svg")).unwrap(),
         std::fs::read(t.path().join("pics/two.svg")).unwrap()
@@ -71,22 +78,7 @@ fn replay_after_a_tiny_robot_run() {
 #[test]
 fn replay_after_a_tiny_grid_run_includes_the_checkpoint() {
     let t = tempfile::tempdir().unwrap();
-    ok(
-        t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "g",
-            "--trials",
-            "20",
-            "--repeats",
-            "1",
-            "--set",
-            "snapshots=[2,10]",
-        ],
-    );
+    smoke_run(t.path(), "g", "20", "[2,10]");
     let out = ok(t.path(), &["replay", "g", "--out", "gdir"]);
     let firsts: Vec<&str> = out.lines().map(|l| l.split(':').next().unwrap()).collect();
     assert_eq!(firsts, ["trial 2", "trial 10", "trial 20 (ckpt)"], "{out}");
@@ -97,22 +89,7 @@ fn replay_after_a_tiny_grid_run_includes_the_checkpoint() {
 #[test]
 fn replay_errors_are_one_line() {
     let t = tempfile::tempdir().unwrap();
-    ok(
-        t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "g",
-            "--trials",
-            "10",
-            "--repeats",
-            "1",
-            "--set",
-            "snapshots=[2]",
-        ],
-    );
+    smoke_run(t.path(), "g", "10", "[2]");
     let line = fails(t.path(), &["replay", "g", "--trials", "2,7"], "trial 7");
     assert!(line.contains("available: 2, 10 (checkpoint)"), "{line}");
     assert!(!t.path().join("g/replay").exists(), "nothing half-written");

@@ -5,10 +5,15 @@ use std::path::Path;
 
 const HEADER: &str = "trial,exploit_macro_steps,exploit_agent_steps,static_macro_steps,static_agent_steps,macroclassifiers,numerosity,hidden_neurons,connected_hidden_neurons,connectivity,mu,tau,psi,omega,mean_error,action_switches,elapsed_s";
 
-fn run(dir: &Path, out: &str, extra: &[&str]) {
+/// The arguments of a quiet smoke run into `out`, then `extra`.
+fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut args = vec!["run", "smoke", "--quiet", "--out", out];
     args.extend_from_slice(extra);
-    ok(dir, &args);
+    args
+}
+
+fn run(dir: &Path, out: &str, extra: &[&str]) {
+    ok(dir, &run_args(out, extra));
 }
 
 fn same_results(dir: &Path, a: &str, b: &str, repeats: &[u64]) {
@@ -78,15 +83,7 @@ fn stop_and_resume_is_bit_identical() {
     run(t.path(), "full", &[]);
     let line = fails(
         t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "part",
-            "--stop-after-trials",
-            "37",
-        ],
+        &run_args("part", &["--stop-after-trials", "37"]),
         "stcs resume",
     );
     assert!(line.contains("part"), "{line}");
@@ -108,30 +105,12 @@ fn repeat_index_runs_merge_in_report() {
     same_results(t.path(), "full", "split", &[0, 1]);
     fails(
         t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "split",
-            "--repeat-index",
-            "0",
-            "--seed",
-            "3",
-        ],
+        &run_args("split", &["--repeat-index", "0", "--seed", "3"]),
         "different config",
     );
     fails(
         t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "split",
-            "--repeat-index",
-            "5",
-        ],
+        &run_args("split", &["--repeat-index", "5"]),
         "repeat-index",
     );
     ok(t.path(), &["report", "split"]);

@@ -610,16 +610,8 @@ impl Genome {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::net::rates;
     use crate::rng::rng_from_seed;
-
-    fn rates() -> Rates {
-        Rates {
-            mu: 0.5,
-            tau: 0.5,
-            psi: 0.5,
-            omega: 0.5,
-        }
-    }
 
     #[test]
     fn random_fully_connected_shape() {

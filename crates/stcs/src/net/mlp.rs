@@ -38,23 +38,7 @@ fn dot(w: &[f64], x: &[f64]) -> f64 {
     w.iter().zip(x).fold(0.0, |acc, (w, x)| acc + w * x)
 }
 
-impl Serialize for Mlp {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.genome.serialize(serializer)
-    }
-}
-
-impl TryFrom<Genome> for Mlp {
-    type Error = GenomeError;
-
-    /// Fails with [`GenomeError::Kind`] for a spiking genome.
-    fn try_from(genome: Genome) -> Result<Self, GenomeError> {
-        if genome.kind() != GenomeKind::Mlp {
-            return Err(GenomeError::Kind("not an MLP genome"));
-        }
-        Ok(Self::build(genome))
-    }
-}
+genome_backed!(Mlp, GenomeKind::Mlp, "not an MLP genome");
 
 impl Mlp {
     /// An MLP from explicit parts, validated; see [`Genome::mlp`] for the layout.
@@ -75,11 +59,6 @@ impl Mlp {
             rates,
         )
         .map(Self::build)
-    }
-
-    /// The genome.
-    pub fn genome(&self) -> &Genome {
-        &self.genome
     }
 
     /// The three output activations (in `(0, 1)`) for `input`.
@@ -133,15 +112,6 @@ impl Mlp {
 impl Network for Mlp {
     const KIND: &'static str = "mlp";
 
-    fn random<R: Rng + ?Sized>(
-        n_in: usize,
-        init: &InitSpec,
-        _params: &NetParams,
-        rng: &mut R,
-    ) -> Self {
-        Self::build(Genome::random(GenomeKind::Mlp, n_in, init, rng))
-    }
-
     /// A no-op: an MLP has no state.
     fn reset(&mut self) {}
 
@@ -156,42 +126,13 @@ impl Network for Mlp {
         }
     }
 
-    fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
-        let mut genome = self.genome.clone();
-        genome.mutate(params, rng);
-        *self = Self::build(genome);
-    }
-
-    fn stats(&self) -> NetworkStats {
-        self.genome.stats()
-    }
-
-    fn rates(&self) -> Rates {
-        self.genome.rates()
-    }
-
-    fn same_genome(&self, other: &Self) -> bool {
-        self.genome == other.genome
-    }
-
-    fn n_inputs(&self) -> usize {
-        self.n_in
-    }
+    genome_network_methods!(GenomeKind::Mlp);
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rng::rng_from_seed;
-
-    fn rates() -> Rates {
-        Rates {
-            mu: 0.5,
-            tau: 0.5,
-            psi: 0.5,
-            omega: 0.5,
-        }
-    }
 
     #[test]
     fn hand_computed_outputs() {

@@ -85,23 +85,7 @@ fn gate(w: f64, spike: u64) -> f64 {
     f64::from_bits(w.to_bits() & spike)
 }
 
-impl Serialize for Spiking {
-    fn serialize<S: serde::Serializer>(&self, serializer: S) -> Result<S::Ok, S::Error> {
-        self.genome.serialize(serializer)
-    }
-}
-
-impl TryFrom<Genome> for Spiking {
-    type Error = GenomeError;
-
-    /// Fails with [`GenomeError::Kind`] for an MLP genome.
-    fn try_from(genome: Genome) -> Result<Self, GenomeError> {
-        if genome.kind() != GenomeKind::Spiking {
-            return Err(GenomeError::Kind("not a spiking genome"));
-        }
-        Ok(Self::build(genome))
-    }
-}
+genome_backed!(Spiking, GenomeKind::Spiking, "not a spiking genome");
 
 impl Spiking {
     /// A spiking network from explicit parts, validated; see [`Genome::spiking`]
@@ -123,11 +107,6 @@ impl Spiking {
             rates,
         )
         .map(Self::build)
-    }
-
-    /// The genome.
-    pub fn genome(&self) -> &Genome {
-        &self.genome
     }
 
     /// Membrane potentials of the input, hidden and output neurons.
@@ -236,24 +215,20 @@ impl Spiking {
         for i in 0..n_in {
             w_in.extend((0..h).map(|j| w(&genome.input_hidden()[j * n_in + i])));
         }
-        let w_rec = genome
-            .hidden_hidden()
-            .chunks_exact(h)
-            .flat_map(|row| {
-                row.iter()
-                    .zip(genome.neurons())
-                    .map(|(s, k)| k.sign() * w(s))
-            })
-            .collect();
-        let w_out = genome
-            .hidden_output()
-            .chunks_exact(h)
-            .flat_map(|row| {
-                row.iter()
-                    .zip(genome.neurons())
-                    .map(|(s, k)| k.sign() * w(s))
-            })
-            .collect();
+        // Target-major rows of `h` sites from the hidden neurons, each
+        // weight signed by its presynaptic neuron's type.
+        let signed = |sites: &[Option<f64>]| -> Vec<f64> {
+            sites
+                .chunks_exact(h)
+                .flat_map(|row| {
+                    row.iter()
+                        .zip(genome.neurons())
+                        .map(|(s, k)| k.sign() * w(s))
+                })
+                .collect()
+        };
+        let w_rec = signed(genome.hidden_hidden());
+        let w_out = signed(genome.hidden_output());
         Spiking {
             genome,
             n_in,
@@ -273,15 +248,6 @@ impl Spiking {
 
 impl Network for Spiking {
     const KIND: &'static str = "spiking";
-
-    fn random<R: Rng + ?Sized>(
-        n_in: usize,
-        init: &InitSpec,
-        _params: &NetParams,
-        rng: &mut R,
-    ) -> Self {
-        Self::build(Genome::random(GenomeKind::Spiking, n_in, init, rng))
-    }
 
     fn reset(&mut self) {
         self.s_prev.fill(0);
@@ -320,27 +286,7 @@ impl Network for Spiking {
         }
     }
 
-    fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
-        let mut genome = self.genome.clone();
-        genome.mutate(params, rng);
-        *self = Self::build(genome);
-    }
-
-    fn stats(&self) -> NetworkStats {
-        self.genome.stats()
-    }
-
-    fn rates(&self) -> Rates {
-        self.genome.rates()
-    }
-
-    fn same_genome(&self, other: &Self) -> bool {
-        self.genome == other.genome
-    }
-
-    fn n_inputs(&self) -> usize {
-        self.n_in
-    }
+    genome_network_methods!(GenomeKind::Spiking);
 }
 
 #[cfg(test)]
@@ -350,15 +296,6 @@ mod tests {
 
     const E: NeuronKind = NeuronKind::Excitatory;
     const I: NeuronKind = NeuronKind::Inhibitory;
-
-    fn rates() -> Rates {
-        Rates {
-            mu: 0.5,
-            tau: 0.5,
-            psi: 0.5,
-            omega: 0.5,
-        }
-    }
 
     /// One input, one hidden neuron, the given input->hidden weight and
     /// hidden->output weights, no recurrence.

@@ -573,6 +573,135 @@ mod tests {
         }
     }
 
+    /// A straightforward step-by-step LIF network read from the genome, with
+    /// `bool` spikes and `Option` weights: the semantics the kernels must
+    /// reproduce bit for bit.
+    struct Reference {
+        genome: Genome,
+        m_in: Vec<f64>,
+        m_hidden: Vec<f64>,
+        m_out: [f64; OUTPUTS],
+        prev: Vec<bool>,
+    }
+
+    impl Reference {
+        fn new(genome: &Genome) -> Self {
+            Reference {
+                genome: genome.clone(),
+                m_in: vec![0.0; genome.n_in()],
+                m_hidden: vec![0.0; genome.hidden()],
+                m_out: [0.0; OUTPUTS],
+                prev: vec![false; genome.hidden()],
+            }
+        }
+
+        fn lif(m: &mut f64, i: f64, p: &NetParams) -> bool {
+            let v = (*m + (i + p.lif_a - p.lif_b * *m)).max(0.0);
+            let spiked = v > p.lif_threshold;
+            *m = if spiked { p.lif_c } else { v };
+            spiked
+        }
+
+        fn activate(&mut self, input: &[f64], p: &NetParams) -> Activation {
+            let g = &self.genome;
+            let (n_in, h) = (g.n_in(), g.hidden());
+            let mut counts = [0usize; OUTPUTS];
+            for _ in 0..p.network_steps {
+                let s_in: Vec<bool> = (0..n_in)
+                    .map(|i| Self::lif(&mut self.m_in[i], input[i], p))
+                    .collect();
+                let mut s_hidden = vec![false; h];
+                for j in 0..h {
+                    let mut sum = 0.0;
+                    for i in 0..n_in {
+                        if let (true, Some(w)) = (s_in[i], g.input_hidden()[j * n_in + i]) {
+                            sum += w;
+                        }
+                    }
+                    for k in 0..h {
+                        if let (true, Some(w)) = (self.prev[k], g.hidden_hidden()[j * h + k]) {
+                            sum += g.neurons()[k].sign() * w;
+                        }
+                    }
+                    s_hidden[j] = Self::lif(&mut self.m_hidden[j], sum, p);
+                }
+                for (o, count) in counts.iter_mut().enumerate() {
+                    let mut sum = 0.0;
+                    for j in 0..h {
+                        if let (true, Some(w)) = (s_hidden[j], g.hidden_output()[o * h + j]) {
+                            sum += g.neurons()[j].sign() * w;
+                        }
+                    }
+                    if Self::lif(&mut self.m_out[o], sum, p) {
+                        *count += 1;
+                    }
+                }
+                self.prev = s_hidden;
+            }
+            Activation {
+                out1: counts[0] >= p.high_spikes,
+                out2: counts[1] >= p.high_spikes,
+                dont_match: counts[2] >= p.high_spikes,
+            }
+        }
+    }
+
+    fn bits(m: &[f64]) -> Vec<u64> {
+        m.iter().map(|x| x.to_bits()).collect()
+    }
+
+    /// `activate` (the fixed-size kernels for 1 to 8 hidden neurons, the
+    /// general path above) agrees bit for bit with [`Reference`] on random
+    /// (and mutated) networks over consecutive activations, state carried.
+    #[test]
+    fn kernels_match_step_by_step_reference() {
+        let mut rng = rng_from_seed(0xbeef);
+        let mut checked = 0;
+        for hidden in 1..=12 {
+            for n_in in [0, 1, 2, 3, 6] {
+                for (round, steps) in [5, 5, 1, 7, 5, 13].into_iter().enumerate() {
+                    let p = NetParams {
+                        network_steps: steps,
+                        high_spikes: 1 + round % steps.min(4),
+                        ..NetParams::default()
+                    };
+                    let init = InitSpec {
+                        hidden,
+                        connection_prob: [1.0, 0.8, 0.5, 0.3][round % 4],
+                    };
+                    let mut net = Spiking::random(n_in, &init, &p, &mut rng);
+                    if round % 2 == 1 {
+                        net.mutate(&p, &mut rng);
+                    }
+                    let mut reference = Reference::new(net.genome());
+                    for call in 0..12 {
+                        let x: Vec<f64> = (0..n_in)
+                            .map(|_| {
+                                if call % 5 == 4 {
+                                    rng.gen_range(-0.5..2.5)
+                                } else {
+                                    rng.gen()
+                                }
+                            })
+                            .collect();
+                        let got = net.activate(&x, &p);
+                        let want = reference.activate(&x, &p);
+                        assert_eq!(got, want, "h={hidden} n_in={n_in} round={round}");
+                        let (m_in, m_hidden, m_out) = net.potentials();
+                        assert_eq!(bits(m_in), bits(&reference.m_in));
+                        assert_eq!(bits(m_hidden), bits(&reference.m_hidden));
+                        assert_eq!(bits(m_out), bits(&reference.m_out));
+                        let prev: Vec<bool> = net.s_prev.iter().map(|&s| s == u64::MAX).collect();
+                        assert_eq!(prev, reference.prev);
+                        assert!(net.s_prev.iter().all(|&s| s == 0 || s == u64::MAX));
+                        checked += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(checked, 12 * 5 * 6 * 12);
+    }
+
     #[test]
     fn mutation_resets_state() {
         let mut rng = rng_from_seed(11);

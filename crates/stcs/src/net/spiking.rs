@@ -115,8 +115,10 @@ impl Spiking {
     }
 
     /// `steps` network steps for a hidden layer of exactly `H` neurons:
-    /// the hidden state lives in fixed-size arrays and the loops over the
-    /// hidden layer unroll. Returns the output spike counts.
+    /// the hidden state lives in fixed-size arrays, the weights are read in
+    /// place through slices of length known at compile time (copying them
+    /// into local arrays on every call cost more than it saved), and the
+    /// loops over the hidden layer unroll. Returns the output spike counts.
     ///
     /// Every current is summed in the same order as in
     /// [`run_general`](Self::run_general) (inputs ascending, then hidden
@@ -124,14 +126,10 @@ impl Spiking {
     #[inline(never)]
     fn run_fixed<const H: usize>(&mut self, input: &[f64], lif: Lif, steps: usize) -> [u64; 3] {
         debug_assert_eq!(self.h, H);
-        let mut w_rec = [[0.0; H]; H];
-        for (row, w) in w_rec.iter_mut().zip(self.w_rec.chunks_exact(H)) {
-            row.copy_from_slice(w);
-        }
-        let mut w_out = [[0.0; H]; OUTPUTS];
-        for (row, w) in w_out.iter_mut().zip(self.w_out.chunks_exact(H)) {
-            row.copy_from_slice(w);
-        }
+        // Fixed-length views of the weights: the indices below are provably
+        // in bounds, and nothing is copied per call.
+        let w_rec = &self.w_rec[..H * H];
+        let w_out = &self.w_out[..OUTPUTS * H];
         let mut m_hidden = [0.0; H];
         m_hidden.copy_from_slice(&self.m_hidden);
         let mut prev = [0u64; H];
@@ -152,14 +150,14 @@ impl Spiking {
             for j in 0..H {
                 let mut i = current[j];
                 for k in 0..H {
-                    i += gate(w_rec[j][k], prev[k]);
+                    i += gate(w_rec[j * H + k], prev[k]);
                 }
                 spikes[j] = lif.step(&mut m_hidden[j], i);
             }
             for o in 0..OUTPUTS {
                 let mut i = 0.0;
                 for j in 0..H {
-                    i += gate(w_out[o][j], spikes[j]);
+                    i += gate(w_out[o * H + j], spikes[j]);
                 }
                 counts[o] += lif.step(&mut m_out[o], i) & 1;
             }

@@ -77,25 +77,6 @@ impl Lif {
     }
 }
 
-impl Lif {
-    /// [`step`](Self::step) for `threshold >= 0`, for the fixed-size kernels:
-    /// the same potential and spike, sooner.
-    ///
-    /// With `x` the potential before the clamp at zero, `v = max(x, 0) >
-    /// threshold` iff `x > threshold` when `threshold >= 0` (a NaN `x`
-    /// clamps to `0` and compares false), so the spike test need not wait
-    /// for the clamp; the comparison's flag becomes the mask without a
-    /// round trip through a float subtraction.
-    #[inline(always)]
-    fn step_nonneg(self, m: &mut f64, i: f64) -> u64 {
-        let x = *m + (i + self.a - self.b * *m);
-        let v = x.max(0.0);
-        let mask = u64::from(x > self.threshold).wrapping_neg();
-        *m = f64::from_bits((self.c.to_bits() & mask) | (v.to_bits() & !mask));
-        mask
-    }
-}
-
 /// `w` if the spike mask is set, else `+0.0`: the same sum as `w * s` for a
 /// spike `s` in `{0, 1}` (adding `+0.0` or `-0.0` to a sum that starts at
 /// `+0.0` changes nothing), without the multiplication's latency.
@@ -160,7 +141,7 @@ impl Spiking {
         for _ in 0..steps {
             let mut current = [0.0; H];
             for ((m, &x), w) in m_in.iter_mut().zip(input).zip(w_in.chunks_exact(H)) {
-                let s = lif.step_nonneg(m, x);
+                let s = lif.step(m, x);
                 for j in 0..H {
                     current[j] += gate(w[j], s);
                 }
@@ -171,14 +152,14 @@ impl Spiking {
                 for k in 0..H {
                     i += gate(w_rec[j * H + k], prev[k]);
                 }
-                spikes[j] = lif.step_nonneg(&mut m_hidden[j], i);
+                spikes[j] = lif.step(&mut m_hidden[j], i);
             }
             for o in 0..OUTPUTS {
                 let mut i = 0.0;
                 for j in 0..H {
                     i += gate(w_out[o * H + j], spikes[j]);
                 }
-                counts[o] += lif.step_nonneg(&mut m_out[o], i) & 1;
+                counts[o] += lif.step(&mut m_out[o], i) & 1;
             }
             prev = spikes;
         }
@@ -284,10 +265,7 @@ impl Network for Spiking {
             threshold: params.lif_threshold,
         };
         let steps = params.network_steps;
-        // The fixed-size kernels need `threshold >= 0` (`Lif::step_nonneg`);
-        // the default is 1.
-        let h = if lif.threshold >= 0.0 { self.h } else { 0 };
-        let counts = match h {
+        let counts = match self.h {
             1 => self.run_fixed::<1>(input, lif, steps),
             2 => self.run_fixed::<2>(input, lif, steps),
             3 => self.run_fixed::<3>(input, lif, steps),

@@ -648,8 +648,8 @@ mod tests {
         m.iter().map(|x| x.to_bits()).collect()
     }
 
-    /// `activate` (the fixed-size kernels for 1 to 8 hidden neurons and a
-    /// threshold `>= 0`, the general path otherwise) agrees bit for bit with [`Reference`] on random
+    /// `activate` (the fixed-size kernels for 1 to 8 hidden neurons, the
+    /// general path above) agrees bit for bit with [`Reference`] on random
     /// (and mutated) networks over consecutive activations, state carried.
     #[test]
     fn kernels_match_step_by_step_reference() {
@@ -658,8 +658,7 @@ mod tests {
         for hidden in 1..=12 {
             for n_in in [0, 1, 2, 3, 6] {
                 for (round, steps) in [5, 5, 1, 7, 5, 13].into_iter().enumerate() {
-                    // Rounds 2 and 4 move the threshold to the edge of
-                    // the fixed kernels' range and below it (general path).
+                    // Some rounds move the threshold (to 0, 0.7 and -0.2).
                     let p = NetParams {
                         network_steps: steps,
                         high_spikes: 1 + round % steps.min(4),

@@ -609,10 +609,10 @@ mod tests {
                     .map(|i| Self::lif(&mut self.m_in[i], input[i], p))
                     .collect();
                 let mut s_hidden = vec![false; h];
-                for j in 0..h {
+                for (j, spiked) in s_hidden.iter_mut().enumerate() {
                     let mut sum = 0.0;
-                    for i in 0..n_in {
-                        if let (true, Some(w)) = (s_in[i], g.input_hidden()[j * n_in + i]) {
+                    for (i, &s) in s_in.iter().enumerate() {
+                        if let (true, Some(w)) = (s, g.input_hidden()[j * n_in + i]) {
                             sum += w;
                         }
                     }
@@ -621,12 +621,12 @@ mod tests {
                             sum += g.neurons()[k].sign() * w;
                         }
                     }
-                    s_hidden[j] = Self::lif(&mut self.m_hidden[j], sum, p);
+                    *spiked = Self::lif(&mut self.m_hidden[j], sum, p);
                 }
                 for (o, count) in counts.iter_mut().enumerate() {
                     let mut sum = 0.0;
-                    for j in 0..h {
-                        if let (true, Some(w)) = (s_hidden[j], g.hidden_output()[o * h + j]) {
+                    for (j, &s) in s_hidden.iter().enumerate() {
+                        if let (true, Some(w)) = (s, g.hidden_output()[o * h + j]) {
                             sum += g.neurons()[j].sign() * w;
                         }
                     }

@@ -106,6 +106,27 @@ pub struct TcsState<N> {
     pub time: f64,
 }
 
+/// One prediction-array entry: the fitness-weighted sums over the action's
+/// advocates in \[M\].
+#[derive(Clone, Copy, Debug, Default)]
+struct PaEntry {
+    /// Sum of `F p(s)`.
+    fp: f64,
+    /// Sum of `F`.
+    f: f64,
+    /// Some member of \[M\] advocates the action.
+    advocated: bool,
+}
+
+impl PaEntry {
+    /// The fitness-weighted mean prediction (0 if every advocate has fitness
+    /// 0), or `None` if no classifier advocates the action.
+    fn value(&self) -> Option<f64> {
+        self.advocated
+            .then(|| if self.f > 0.0 { self.fp / self.f } else { 0.0 })
+    }
+}
+
 /// Reusable buffers: the per-step loop allocates nothing once they are sized.
 #[derive(Clone, Debug, Default)]
 struct Scratch {
@@ -121,7 +142,7 @@ struct Scratch {
     /// \[A\]-1 as formed.
     prev_formed: Vec<usize>,
     keep: Vec<usize>,
-    pa: Vec<(f64, f64)>,
+    pa: Vec<PaEntry>,
 }
 
 /// The Spiking TCS engine over a network kind `N` and an environment `E`.
@@ -159,7 +180,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             s: vec![0.0; d],
             s_a: vec![0.0; d],
             s_prev: vec![0.0; d],
-            pa: vec![(0.0, 0.0); env.n_actions()],
+            pa: vec![PaEntry::default(); env.n_actions()],
             ..Scratch::default()
         };
         Self {
@@ -519,50 +540,43 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         Ok((failures, created))
     }
 
-    /// The prediction array over \[M\] (fitness-weighted mean prediction per
-    /// action, `(sum F p, sum F)` in `pa`); returns the best value, if any action is present.
-    fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [(f64, f64)]) -> Option<f64> {
-        pa.iter_mut().for_each(|e| *e = (0.0, 0.0));
+    /// The prediction array over \[M\] into `pa` (one entry per action);
+    /// returns the best value, if any action is advocated.
+    fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [PaEntry]) -> Option<f64> {
+        pa.fill(PaEntry::default());
         let cls = self.pop.classifiers();
-        let mut present = [false; 64];
         for &i in m {
             let c = &cls[i];
-            let a = c.act.expect("members of [M] match");
-            let e = &mut pa[a];
-            e.0 += c.fitness * c.prediction(s, self.params.x0);
-            e.1 += c.fitness;
-            if a < 64 {
-                present[a] = true;
-            }
+            let e = &mut pa[c.act.expect("members of [M] match")];
+            e.fp += c.fitness * c.prediction(s, self.params.x0);
+            e.f += c.fitness;
+            e.advocated = true;
         }
-        pa.iter_mut()
-            .enumerate()
-            .filter(|(a, _)| *a >= 64 || present[*a])
-            .map(|(_, e)| {
-                // store the mean in .0; .1 > 0 marks presence
-                let v = if e.1 > 0.0 { e.0 / e.1 } else { 0.0 };
-                *e = (v, 1.0);
-                v
-            })
+        pa.iter()
+            .filter_map(PaEntry::value)
             .fold(None, |best: Option<f64>, v| {
                 Some(best.map_or(v, |b| b.max(v)))
             })
     }
 
     /// Explore: roulette on the prediction-array values (uniform among the
-    /// present actions if none is positive); exploit: the best (lowest index on ties).
-    fn select_action(&mut self, pa: &[(f64, f64)], explore: bool) -> Option<usize> {
-        let present = || pa.iter().enumerate().filter(|(_, e)| e.1 > 0.0);
+    /// advocated actions if none is positive); exploit: the best (lowest index on ties).
+    fn select_action(&mut self, pa: &[PaEntry], explore: bool) -> Option<usize> {
+        let present = || {
+            pa.iter()
+                .enumerate()
+                .filter_map(|(a, e)| e.value().map(|v| (a, v)))
+        };
         present().next()?;
         if explore {
-            let total: f64 = present().map(|(_, e)| e.0.max(0.0)).sum();
+            let total: f64 = present().map(|(_, v)| v.max(0.0)).sum();
             if total > 0.0 && total.is_finite() {
                 let mut pick = self.rng.gen::<f64>() * total;
                 let mut last = 0;
-                for (a, e) in present() {
+                for (a, v) in present() {
                     last = a;
-                    pick -= e.0.max(0.0);
-                    if pick <= 0.0 && e.0 > 0.0 {
+                    pick -= v.max(0.0);
+                    if pick <= 0.0 && v > 0.0 {
                         return Some(a);
                     }
                 }
@@ -573,9 +587,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             return present().nth(k).map(|(a, _)| a);
         }
         let mut best: Option<(usize, f64)> = None;
-        for (a, e) in present() {
-            if best.is_none_or(|(_, v)| e.0 > v) {
-                best = Some((a, e.0));
+        for (a, v) in present() {
+            if best.is_none_or(|(_, b)| v > b) {
+                best = Some((a, v));
             }
         }
         best.map(|(a, _)| a)

@@ -5,6 +5,28 @@
 //! return from `validate()`, [`macro_steps_for`] (the optimal macro steps for
 //! a given optimal agent-step count), and [`trace`], which replays a fixed
 //! action sequence from a given true state (the `stcs trace` command).
+//!
+//! # Example: Spiking TCS on the grid world
+//!
+//! ```
+//! use stcs::lcs::Params;
+//! use stcs::net::Spiking;
+//! use stcs::tcs::{Tcs, TrialMode};
+//! use stcs_envs::{GridWorld, GridWorldConfig};
+//!
+//! let env = GridWorld::new(GridWorldConfig::default()).unwrap(); // step 0.05, noise 5%
+//! let params = Params { population: 500, t_drop: 20, ..Params::default() }
+//!     .check()
+//!     .unwrap();
+//! let mut tcs: Tcs<Spiking, GridWorld> = Tcs::new(params, env, 42);
+//! for trial in 0..20 {
+//!     let mode = if trial % 2 == 0 { TrialMode::Explore } else { TrialMode::Exploit };
+//!     let report = tcs.trial(mode, false).unwrap();
+//!     assert!(report.macro_steps >= 1 && report.macro_steps <= 200);
+//! }
+//! let summary = tcs.population().summary();
+//! assert!(summary.numerosity <= 500);
+//! ```
 
 #![deny(missing_docs)]
 

@@ -18,6 +18,10 @@
 //! - [`rng`]: the one seeded generator.
 //!
 //! The library does no file I/O and never prints.
+//!
+//! A runnable example (Spiking TCS on the grid world) is in the crate docs of
+//! `stcs-envs`, which provides the paper's tasks; the `stcs` binary
+//! (`stcs-cli`) runs whole experiments from TOML configs.
 
 #![deny(missing_docs)]
 

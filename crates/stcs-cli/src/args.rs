@@ -82,6 +82,10 @@ pub struct RunArgs {
 pub struct ResumeArgs {
     /// The run directory.
     pub dir: PathBuf,
+    /// Extend the run to this many trials per repeat (at least the run's
+    /// own); the outputs are those of a run started with this many.
+    #[arg(long)]
+    pub trials: Option<u64>,
     /// Worker threads (default: all cores).
     #[arg(long)]
     pub threads: Option<usize>,

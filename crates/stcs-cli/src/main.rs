@@ -66,7 +66,13 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Run(a) => run_cmd(a)?,
         Command::Resume(a) => {
-            let (config, _) = config::load_run_config(&a.dir)?;
+            let (mut config, path) = config::load_run_config(&a.dir)?;
+            if a.threads == Some(0) {
+                bail!("--threads 0 is out of range: must be at least 1");
+            }
+            if let Some(trials) = a.trials {
+                extend(&a.dir, &path, &mut config, trials)?;
+            }
             let plan = runner::Plan {
                 dir: a.dir.clone(),
                 repeats: (0..config.repeats).collect(),
@@ -90,6 +96,54 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Prepare a run directory to continue to `trials` trials per repeat:
+/// check that the extended run equals one started with `trials`, then
+/// rewrite `config.toml` and mark the finished repeats unfinished.
+fn extend(
+    dir: &std::path::Path,
+    path: &std::path::Path,
+    config: &mut config::Config,
+    trials: u64,
+) -> Result<()> {
+    let old = config.trials;
+    if trials < old {
+        bail!("--trials {trials} is out of range: the run already has {old} trials per repeat (a run cannot be shortened)");
+    }
+    if trials == old {
+        return Ok(());
+    }
+    if old % config.metrics_interval != 0 {
+        bail!(
+            "cannot extend the run: its {old} trials are not a multiple of metrics_interval {}, so its last metrics window is partial",
+            config.metrics_interval
+        );
+    }
+    let mut extended = config.clone();
+    extended.trials = trials;
+    for k in 0..config.repeats {
+        let rdir = runner::repeat_dir(dir, k);
+        if rdir.join("result.json").exists() && !rdir.join("checkpoint.json").exists() {
+            bail!(
+                "cannot extend repeat {k}: {} has no checkpoint.json",
+                rdir.display()
+            );
+        }
+    }
+    output::write_atomic(path, extended.to_toml()?.as_bytes())?;
+    for k in 0..config.repeats {
+        let rdir = runner::repeat_dir(dir, k);
+        for f in ["result.json", "population.json"] {
+            let p = rdir.join(f);
+            if p.exists() {
+                std::fs::remove_file(&p)
+                    .with_context(|| format!("cannot remove {}", p.display()))?;
+            }
+        }
+    }
+    *config = extended;
+    Ok(())
 }
 
 fn optimum_for<E: engine::RunEngine>(c: &config::Config) -> Result<Option<stcs::env::Optimum>> {

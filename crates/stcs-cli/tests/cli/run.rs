@@ -95,6 +95,36 @@ fn stop_and_resume_is_bit_identical() {
     same_results(t.path(), "full", "part", &[0, 1]);
 }
 
+/// `resume --trials` extends a finished run; the result is the run that
+/// was started with that many trials, config included.
+#[test]
+fn extending_a_finished_run_equals_a_longer_run() {
+    let t = tempfile::tempdir().unwrap();
+    run(t.path(), "full", &[]);
+    run(t.path(), "short", &["--trials", "50"]);
+    fails(
+        t.path(),
+        &["resume", "short", "--trials", "40"],
+        "--trials 40 is out of range",
+    );
+    ok(t.path(), &["resume", "short", "--trials", "100", "--quiet"]);
+    same_results(t.path(), "full", "short", &[0, 1]);
+    let config = |d: &str| std::fs::read_to_string(t.path().join(d).join("config.toml")).unwrap();
+    assert_eq!(config("full"), config("short"));
+    for k in 0..2 {
+        let snap = format!("short/repeat-{k}/snapshot-100.json");
+        assert!(t.path().join(snap).is_file());
+    }
+    // A run whose last metrics window is partial cannot be extended exactly.
+    run(t.path(), "odd", &["--trials", "30"]);
+    fails(
+        t.path(),
+        &["resume", "odd", "--trials", "100"],
+        "not a multiple of metrics_interval 25",
+    );
+    assert!(t.path().join("odd/repeat-0/result.json").is_file());
+}
+
 #[test]
 fn repeat_index_runs_merge_in_report() {
     let t = tempfile::tempdir().unwrap();

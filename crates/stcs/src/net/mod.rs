@@ -238,6 +238,27 @@ pub trait Network: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 
     /// `input.len()` must equal the network's input count; values are in `[0, 1]`.
     fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation;
 
+    /// Activate the network of every item of `items` on the same `input`
+    /// and hand each item its [`Activation`] through `done`, in an order
+    /// the implementation chooses. `net` picks an item's network.
+    ///
+    /// This is match-set formation's inner loop. Each network's result and
+    /// new state are exactly those [`activate`](Self::activate) gives; an
+    /// implementation may evaluate several networks together so that their
+    /// work overlaps. The default evaluates them one at a time, in order.
+    fn activate_all<T>(
+        items: &mut [T],
+        input: &[f64],
+        params: &NetParams,
+        net: impl Fn(&mut T) -> &mut Self,
+        mut done: impl FnMut(&mut T, Activation),
+    ) {
+        for item in items {
+            let a = net(item).activate(input, params);
+            done(item, a);
+        }
+    }
+
     /// Self-adapt the rates, then mutate in the paper's order: weights (`mu`),
     /// one neuron add/remove event (`psi`, `omega`), connection toggles (`tau`).
     fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R);

@@ -3,6 +3,8 @@
 use super::genome::{GenomeError, GenomeKind, OUTPUTS};
 use super::*;
 
+mod lanes;
+
 /// A spiking classifier network (paper section "Spiking Classifiers";
 /// DESIGN.md "Networks").
 ///
@@ -61,6 +63,15 @@ struct Lif {
 }
 
 impl Lif {
+    fn new(params: &NetParams) -> Self {
+        Lif {
+            a: params.lif_a,
+            b: params.lif_b,
+            c: params.lif_c,
+            threshold: params.lif_threshold,
+        }
+    }
+
     /// One neuron update under input current `i`; returns the spike as a
     /// mask: all ones if the neuron spiked, else zero.
     ///
@@ -83,6 +94,16 @@ impl Lif {
 #[inline(always)]
 fn gate(w: f64, spike: u64) -> f64 {
     f64::from_bits(w.to_bits() & spike)
+}
+
+/// The outputs' spike counts as output bits.
+fn activation(counts: [u64; OUTPUTS], params: &NetParams) -> Activation {
+    let high = params.high_spikes as u64;
+    Activation {
+        out1: counts[0] >= high,
+        out2: counts[1] >= high,
+        dont_match: counts[2] >= high,
+    }
 }
 
 genome_backed!(Spiking, GenomeKind::Spiking, "not a spiking genome");
@@ -258,12 +279,7 @@ impl Network for Spiking {
     /// If `input.len() != self.n_inputs()`.
     fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation {
         assert_eq!(input.len(), self.n_in, "input length");
-        let lif = Lif {
-            a: params.lif_a,
-            b: params.lif_b,
-            c: params.lif_c,
-            threshold: params.lif_threshold,
-        };
+        let lif = Lif::new(params);
         let steps = params.network_steps;
         let counts = match self.h {
             1 => self.run_fixed::<1>(input, lif, steps),
@@ -276,12 +292,20 @@ impl Network for Spiking {
             8 => self.run_fixed::<8>(input, lif, steps),
             _ => self.run_general(input, lif, steps),
         };
-        let high = params.high_spikes as u64;
-        Activation {
-            out1: counts[0] >= high,
-            out2: counts[1] >= high,
-            dont_match: counts[2] >= high,
-        }
+        activation(counts, params)
+    }
+
+    /// Networks with the same hidden layer size (up to
+    /// [`lanes::MAX_HIDDEN`]) are evaluated four at a time by one kernel
+    /// whose lanes are the networks; see `net/spiking/lanes.rs`.
+    fn activate_all<T>(
+        items: &mut [T],
+        input: &[f64],
+        params: &NetParams,
+        net: impl Fn(&mut T) -> &mut Self,
+        done: impl FnMut(&mut T, Activation),
+    ) {
+        lanes::activate_all(items, input, params, net, done);
     }
 
     genome_network_methods!(GenomeKind::Spiking);

@@ -439,15 +439,20 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     fn match_set(&mut self, s: &[f64], m: &mut Vec<usize>) {
         let netp = self.params.net;
         let env = &self.env;
-        let eval = |c: &mut Classifier<N>| {
-            let a = c.net.activate(s, &netp);
-            c.act = if a.matches() { env.decode(a) } else { None };
+        let eval = |cls: &mut [Classifier<N>]| {
+            N::activate_all(
+                cls,
+                s,
+                &netp,
+                |c| &mut c.net,
+                |c, a| c.act = if a.matches() { env.decode(a) } else { None },
+            );
         };
         let cls = self.pop.classifiers_mut();
         if self.params.parallel_matching {
-            cls.par_iter_mut().with_min_len(256).for_each(eval);
+            cls.par_chunks_mut(256).for_each(eval);
         } else {
-            cls.iter_mut().for_each(eval);
+            eval(cls);
         }
         m.clear();
         m.extend(

@@ -1,0 +1,328 @@
+//! Several spiking networks evaluated together: match-set formation's
+//! kernel.
+//!
+//! One network's `activate` is a chain of dependent floating-point steps,
+//! and a scalar kernel issues one operation of that chain at a time. Here
+//! [`LANES`] networks with the same hidden layer size run in lock step:
+//! every potential, current and spike mask is an array with one lane per
+//! network, so each operation is written once for all lanes and the
+//! compiler turns it into vector instructions.
+//!
+//! Every lane performs exactly the operations of `Spiking::run_fixed`, in
+//! the same order (inputs ascending, then hidden neurons ascending, from
+//! `+0.0`), so each network's outputs and new state are bit for bit those
+//! of [`Network::activate`]. Networks whose hidden layer has a size no other
+//! network shares within the batch, or more than [`MAX_HIDDEN`] neurons, or
+//! that see more than [`MAX_INPUTS`] inputs, take `activate` itself.
+
+use super::{activation, gate, Lif, Spiking, OUTPUTS};
+use crate::net::{Activation, NetParams, Network};
+
+/// Networks per kernel call.
+pub(super) const LANES: usize = 4;
+
+/// Largest hidden layer the lane kernels handle.
+pub(super) const MAX_HIDDEN: usize = 8;
+
+/// Most inputs the lane kernels handle.
+pub(super) const MAX_INPUTS: usize = 8;
+
+/// One `f64` per lane.
+type Lane = [f64; LANES];
+
+/// One spike mask per lane (all ones = spiked).
+type Mask = [u64; LANES];
+
+/// See [`Network::activate_all`]: items are queued by the hidden layer size
+/// of their network, and each full queue of [`LANES`] runs as one batch.
+/// What is left at the end runs one network at a time.
+pub(super) fn activate_all<T>(
+    items: &mut [T],
+    input: &[f64],
+    params: &NetParams,
+    net: impl Fn(&mut T) -> &mut Spiking,
+    mut done: impl FnMut(&mut T, Activation),
+) {
+    let one = |item: &mut T, done: &mut _| single(item, input, params, &net, done);
+    let negative_zero = |x: f64| x.to_bits() == (-0.0f64).to_bits();
+    if input.len() > MAX_INPUTS
+        || negative_zero(params.lif_threshold)
+        || negative_zero(params.lif_c)
+    {
+        items.iter_mut().for_each(|item| one(item, &mut done));
+        return;
+    }
+    let lif = Lif::new(params);
+    let steps = params.network_steps;
+    let mut queues: [[Option<&mut T>; LANES]; MAX_HIDDEN] = Default::default();
+    let mut lens = [0usize; MAX_HIDDEN];
+    for item in items.iter_mut() {
+        let h = net(item).h;
+        if h == 0 || h > MAX_HIDDEN {
+            one(item, &mut done);
+            continue;
+        }
+        let q = h - 1;
+        queues[q][lens[q]] = Some(item);
+        lens[q] += 1;
+        if lens[q] < LANES {
+            continue;
+        }
+        lens[q] = 0;
+        let mut batch = std::mem::take(&mut queues[q]).map(|item| item.expect("a full queue"));
+        let nets = batch.each_mut().map(|item| net(item));
+        let counts = if lif.c.to_bits() == 0 {
+            run_h::<true>(h, nets, input, lif, steps)
+        } else {
+            run_h::<false>(h, nets, input, lif, steps)
+        };
+        for (item, c) in batch.into_iter().zip(counts) {
+            done(item, activation(c, params));
+        }
+    }
+    for (queue, len) in queues.iter_mut().zip(lens) {
+        queue
+            .iter_mut()
+            .take(len)
+            .flatten()
+            .for_each(|item| one(item, &mut done));
+    }
+}
+
+/// [`run`] for a hidden layer of `h` neurons, 1 to [`MAX_HIDDEN`].
+fn run_h<const Z: bool>(
+    h: usize,
+    nets: [&mut Spiking; LANES],
+    input: &[f64],
+    lif: Lif,
+    steps: usize,
+) -> [[u64; OUTPUTS]; LANES] {
+    match h {
+        1 => run::<1, Z>(nets, input, lif, steps),
+        2 => run::<2, Z>(nets, input, lif, steps),
+        3 => run::<3, Z>(nets, input, lif, steps),
+        4 => run::<4, Z>(nets, input, lif, steps),
+        5 => run::<5, Z>(nets, input, lif, steps),
+        6 => run::<6, Z>(nets, input, lif, steps),
+        7 => run::<7, Z>(nets, input, lif, steps),
+        _ => run::<8, Z>(nets, input, lif, steps),
+    }
+}
+
+/// One network on its own.
+#[inline(always)]
+fn single<T>(
+    item: &mut T,
+    input: &[f64],
+    params: &NetParams,
+    net: &impl Fn(&mut T) -> &mut Spiking,
+    done: &mut impl FnMut(&mut T, Activation),
+) {
+    let a = net(item).activate(input, params);
+    done(item, a);
+}
+
+impl Lif {
+    /// [`Lif::step`] in every lane, written with comparisons, which vector
+    /// units do in one instruction. For the states this kernel sees it is
+    /// the same function bit for bit:
+    ///
+    /// - `max(x, 0)` is `x` if `x > 0`, else `+0.0` (NaN included). The two
+    ///   could differ only at `x = -0.0`, and `x` is `-0.0` only if `m` is,
+    ///   which needs the reset value `c` to be `-0.0` (excluded by the caller).
+    /// - `v > threshold` is the sign bit of `threshold - v` for finite
+    ///   values unless the threshold is `-0.0` (excluded by the caller).
+    /// - With `ZERO_C` (`c` is `+0.0`) the reset is `v` with the spiking
+    ///   lanes cleared.
+    #[inline(always)]
+    fn step_lanes<const ZERO_C: bool>(self, m: &mut Lane, i: &Lane) -> Mask {
+        let mut mask = [0; LANES];
+        for l in 0..LANES {
+            let x = m[l] + (i[l] + self.a - self.b * m[l]);
+            let v = f64::from_bits(x.to_bits() & u64::from(x > 0.0).wrapping_neg());
+            mask[l] = u64::from(v > self.threshold).wrapping_neg();
+            let reset = if ZERO_C {
+                0
+            } else {
+                self.c.to_bits() & mask[l]
+            };
+            m[l] = f64::from_bits(reset | (v.to_bits() & !mask[l]));
+        }
+        mask
+    }
+}
+
+/// `acc += gate(w, s)` in every lane.
+#[inline(always)]
+fn add_gated(acc: &mut Lane, w: &Lane, s: &Mask) {
+    for l in 0..LANES {
+        acc[l] += gate(w[l], s[l]);
+    }
+}
+
+/// `steps` network steps of [`LANES`] networks with `H` hidden neurons
+/// each; returns each network's output spike counts.
+#[inline(never)]
+fn run<const H: usize, const ZERO_C: bool>(
+    mut nets: [&mut Spiking; LANES],
+    input: &[f64],
+    lif: Lif,
+    steps: usize,
+) -> [[u64; OUTPUTS]; LANES] {
+    let n_in = input.len();
+    // Lane-major copies of the weights and the state.
+    let mut w_in = [[[0.0; LANES]; H]; MAX_INPUTS];
+    let mut w_rec = [[[0.0; LANES]; H]; H];
+    let mut w_out = [[[0.0; LANES]; H]; OUTPUTS];
+    let mut m_in = [[0.0; LANES]; MAX_INPUTS];
+    let mut m_hidden = [[0.0; LANES]; H];
+    let mut prev = [[0u64; LANES]; H];
+    let mut m_out = [[0.0; LANES]; OUTPUTS];
+    for (l, n) in nets.iter().enumerate() {
+        debug_assert_eq!((n.h, n.n_in), (H, n_in));
+        for (i, row) in n.w_in.chunks_exact(H).enumerate() {
+            for j in 0..H {
+                w_in[i][j][l] = row[j];
+            }
+            m_in[i][l] = n.m_in[i];
+        }
+        let rec = &n.w_rec[..H * H];
+        let out = &n.w_out[..OUTPUTS * H];
+        for j in 0..H {
+            for k in 0..H {
+                w_rec[j][k][l] = rec[j * H + k];
+            }
+            m_hidden[j][l] = n.m_hidden[j];
+            prev[j][l] = n.s_prev[j];
+        }
+        for o in 0..OUTPUTS {
+            for j in 0..H {
+                w_out[o][j][l] = out[o * H + j];
+            }
+            m_out[o][l] = n.m_out[o];
+        }
+    }
+    let mut counts = [[0u64; LANES]; OUTPUTS];
+    for _ in 0..steps {
+        let mut current = [[0.0; LANES]; H];
+        for ((m, &x), w) in m_in.iter_mut().zip(input).zip(&w_in) {
+            let s = lif.step_lanes::<ZERO_C>(m, &[x; LANES]);
+            for j in 0..H {
+                add_gated(&mut current[j], &w[j], &s);
+            }
+        }
+        let mut spikes = [[0u64; LANES]; H];
+        for j in 0..H {
+            let mut i = current[j];
+            for k in 0..H {
+                add_gated(&mut i, &w_rec[j][k], &prev[k]);
+            }
+            spikes[j] = lif.step_lanes::<ZERO_C>(&mut m_hidden[j], &i);
+        }
+        for o in 0..OUTPUTS {
+            let mut i = [0.0; LANES];
+            for j in 0..H {
+                add_gated(&mut i, &w_out[o][j], &spikes[j]);
+            }
+            let s = lif.step_lanes::<ZERO_C>(&mut m_out[o], &i);
+            for l in 0..LANES {
+                counts[o][l] += s[l] & 1;
+            }
+        }
+        prev = spikes;
+    }
+    let mut out = [[0; OUTPUTS]; LANES];
+    for (l, n) in nets.iter_mut().enumerate() {
+        for (m, lanes) in n.m_in.iter_mut().zip(&m_in) {
+            *m = lanes[l];
+        }
+        for j in 0..H {
+            n.m_hidden[j] = m_hidden[j][l];
+            n.s_prev[j] = prev[j][l];
+        }
+        for o in 0..OUTPUTS {
+            n.m_out[o] = m_out[o][l];
+            out[l][o] = counts[o][l];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::net::InitSpec;
+    use crate::rng::rng_from_seed;
+    use rand::Rng;
+
+    fn state_bits(n: &Spiking) -> Vec<u64> {
+        let (m_in, m_hidden, m_out) = n.potentials();
+        m_in.iter()
+            .chain(m_hidden)
+            .chain(m_out)
+            .map(|m| m.to_bits())
+            .chain(n.s_prev.iter().copied())
+            .collect()
+    }
+
+    /// A population of mixed hidden sizes (some beyond the lane kernels),
+    /// evaluated together and one by one: every network's outputs and
+    /// state agree bit for bit after every call.
+    #[test]
+    fn batches_match_one_at_a_time() {
+        let mut rng = rng_from_seed(0x1a7e5);
+        for n_in in [0, 1, 2, 3, 6, 8, 9] {
+            for (round, steps) in [5, 5, 1, 7, 5].into_iter().enumerate() {
+                let p = NetParams {
+                    network_steps: steps,
+                    high_spikes: 1 + round % steps.min(4),
+                    lif_threshold: [1.0, 0.0, 0.7, -0.2, 1.0][round],
+                    lif_c: [0.0, 0.0, 0.3, 0.0, -0.1][round],
+                    ..NetParams::default()
+                };
+                let mut nets: Vec<Spiking> = (0..61)
+                    .map(|k| {
+                        let init = InitSpec {
+                            hidden: [1, 2, 3, 2, 1, 3, 4, 9, 5, 6, 7, 8, 3][k % 13],
+                            connection_prob: [1.0, 0.8, 0.5, 0.3][k % 4],
+                        };
+                        let mut n = Spiking::random(n_in, &init, &p, &mut rng);
+                        if k % 3 == 0 {
+                            n.mutate(&p, &mut rng);
+                        }
+                        n
+                    })
+                    .collect();
+                let mut alone = nets.clone();
+                for call in 0..8 {
+                    let x: Vec<f64> = (0..n_in)
+                        .map(|_| {
+                            if call % 4 == 3 {
+                                rng.gen_range(-0.5..2.5)
+                            } else {
+                                rng.gen()
+                            }
+                        })
+                        .collect();
+                    let mut got = vec![None; nets.len()];
+                    let mut tagged: Vec<(usize, &mut Spiking)> =
+                        nets.iter_mut().enumerate().collect();
+                    Spiking::activate_all(
+                        &mut tagged,
+                        &x,
+                        &p,
+                        |t| &mut *t.1,
+                        |t, a| {
+                            assert!(got[t.0].replace(a).is_none(), "{} twice", t.0);
+                        },
+                    );
+                    for (k, (n, a)) in nets.iter().zip(&mut alone).enumerate() {
+                        let want = a.activate(&x, &p);
+                        assert_eq!(got[k], Some(want), "net {k}, n_in {n_in}, round {round}");
+                        assert_eq!(state_bits(n), state_bits(a), "net {k} state");
+                    }
+                }
+            }
+        }
+    }
+}

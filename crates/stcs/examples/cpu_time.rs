@@ -1,0 +1,81 @@
+//! On-CPU time of the benches' workloads: one `activate` of each network
+//! shape, and one \[M\] formation at N = 1000 and N = 20000.
+//!
+//! ```text
+//! cargo run --release -p stcs --example cpu_time [-- ROUNDS]
+//! ```
+//!
+//! Criterion measures wall-clock time, which on a shared machine includes
+//! time spent descheduled. This program times the same workloads (built by
+//! `benches/support`) by the thread's own on-CPU time, read from
+//! `/proc/thread-self/schedstat` (Linux), and prints the best of `ROUNDS`
+//! rounds (default 9). Rounds are long because that counter advances in
+//! steps of a few milliseconds on some machines. Contention for the core
+//! itself (a busy hyperthread sibling) still shows.
+
+#[path = "../benches/support/mod.rs"]
+mod support;
+
+use anyhow::{bail, Context, Result};
+use stcs::net::{Mlp, NetParams, Network, Spiking};
+use std::hint::black_box;
+
+/// The calling thread's on-CPU time in nanoseconds.
+fn cpu_ns() -> Result<u64> {
+    let text = std::fs::read_to_string("/proc/thread-self/schedstat")
+        .context("cannot read /proc/thread-self/schedstat (this example needs Linux)")?;
+    let first = text.split_whitespace().next().unwrap_or("");
+    first
+        .parse()
+        .with_context(|| format!("unexpected schedstat contents `{text}`"))
+}
+
+/// Best of `rounds` rounds of `reps` calls of `f`, in ns per call.
+fn best(rounds: usize, reps: usize, mut f: impl FnMut(usize)) -> Result<f64> {
+    let mut best = f64::INFINITY;
+    for _ in 0..rounds {
+        let t0 = cpu_ns()?;
+        for k in 0..reps {
+            f(k);
+        }
+        best = best.min((cpu_ns()? - t0) as f64 / reps as f64);
+    }
+    Ok(best)
+}
+
+fn time_kind<N: Network>(kind: &str, rounds: usize) -> Result<()> {
+    let params = NetParams::default();
+    for (shape, n_in, init) in support::net_cases() {
+        let (mut net, inputs) = support::net_and_inputs::<N>(n_in, &init);
+        let ns = best(rounds, 2_000_000, |k| {
+            black_box(net.activate(black_box(&inputs[k % inputs.len()]), &params));
+        })?;
+        println!("activate  {kind:<8} {shape:<12} {ns:>10.1} ns");
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    let rounds = match std::env::args().nth(1) {
+        None => 9,
+        Some(a) => match a.parse::<usize>() {
+            Ok(r) if r >= 1 => r,
+            _ => bail!("ROUNDS `{a}` is out of range: expected an integer >= 1"),
+        },
+    };
+    time_kind::<Spiking>("spiking", rounds)?;
+    time_kind::<Mlp>("mlp", rounds)?;
+    let states = support::match_states();
+    for (n, reps) in [(1000, 4000), (20000, 150)] {
+        let mut tcs = support::match_engine(n);
+        let ns = best(rounds, reps, |k| {
+            black_box(tcs.match_count(black_box(&states[k % states.len()])));
+        })?;
+        println!(
+            "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s)",
+            ns / 1000.0,
+            n as f64 / ns * 1000.0
+        );
+    }
+    Ok(())
+}

@@ -106,6 +106,14 @@ pub struct TcsState<N> {
     pub time: f64,
 }
 
+/// How a drop-decision cycle ended.
+enum CycleEnd {
+    /// The goal was reached (the trial ends).
+    Goal,
+    /// \[A\] was dropped after this many agent steps.
+    Dropped { agent_steps: usize },
+}
+
 /// One prediction-array entry: the fitness-weighted sums over the action's
 /// advocates in \[M\].
 #[derive(Clone, Copy, Debug, Default)]
@@ -246,6 +254,11 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         result
     }
 
+    /// One trial: macro steps until the goal or the macro-step limit. Each
+    /// macro step forms \[M\] ([`Self::form_match_set`]), updates \[A\]-1
+    /// ([`Self::update_previous`]), forms \[A\] ([`Self::form_action_set`])
+    /// and runs the drop-decision cycle ([`Self::drop_cycle`]); the dropped
+    /// \[A\] becomes \[A\]-1.
     fn run_trial(
         &mut self,
         mode: TrialMode,
@@ -254,7 +267,6 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         record_path: bool,
         sc: &mut Scratch,
     ) -> Result<TrialReport, TcsError> {
-        let p = self.params.clone();
         for c in self.pop.classifiers_mut() {
             c.net.reset();
         }
@@ -267,7 +279,6 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             _ => self.env.reset(&mut self.rng, &mut sc.obs),
         }
         scale_into(&sc.obs, self.env.bounds(), &mut sc.s);
-
         let mut report = TrialReport {
             path: record_path.then(|| {
                 vec![PathPoint {
@@ -281,157 +292,236 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         };
         sc.prev.clear();
         sc.prev_formed.clear();
-        let mut prev_ti = 0usize;
-        let mut has_prev = false;
-
-        while report.macro_steps < p.max_macro_steps {
-            // --- form [M] (covering on explore trials only)
-            self.match_set(&sc.s, &mut sc.m);
-            if explore {
-                let (failed, created) =
-                    self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
-                report.covering_failures += failed;
-                report.covered += created;
+        // Agent steps of [A]-1, once there is one.
+        let mut prev_ti = None;
+        while report.macro_steps < self.params.max_macro_steps {
+            let max_p = self.form_match_set(learn, explore, sc, &mut report)?;
+            if let (Some(ti), true) = (prev_ti, learn) {
+                self.update_previous(ti, max_p, explore, sc, &mut report);
             }
-            report.macro_steps += 1;
-            if learn && p.ga_clock == GaClock::MacroSteps {
-                self.time += 1.0;
-            }
-            let max_p = self.prediction_array(&sc.m, &sc.s, &mut sc.pa);
-
-            // --- [A]-1 gets the discounted best prediction of this state
-            if has_prev && learn {
-                let macro_discount = match p.reward_time {
-                    RewardTime::MacroStepsToGo => (-p.phi).exp(),
-                    _ => 1.0,
-                };
-                let target =
-                    macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
-                self.update_set(&sc.prev, &sc.prev_formed, &sc.s_prev, target);
-                if explore {
-                    let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
-                    report.ga_events += usize::from(self.run_ga_in(1, 2, &mut live));
+            let action = self.form_action_set(explore, sc, &mut report);
+            match self.drop_cycle(action, learn, explore, sc, &mut report) {
+                CycleEnd::Goal => return Ok(report),
+                CycleEnd::Dropped { agent_steps } => {
+                    std::mem::swap(&mut sc.prev, &mut sc.a);
+                    std::mem::swap(&mut sc.prev_formed, &mut sc.a_formed);
+                    sc.s_prev.copy_from_slice(&sc.s_a);
+                    prev_ti = Some(agent_steps);
                 }
             }
-
-            // --- choose the system action, form [A]
-            let mut action = match self.select_action(&sc.pa, explore) {
-                Some(a) => a,
-                None => {
-                    report.empty_match_sets += 1;
-                    self.rng.gen_range(0..self.env.n_actions())
-                }
-            };
-            sc.a.clear();
-            sc.a.extend(
-                sc.m.iter()
-                    .copied()
-                    .filter(|&i| self.pop.classifiers()[i].act == Some(action)),
-            );
-            sc.a_formed.clear();
-            sc.a_formed.extend_from_slice(&sc.a);
-            sc.s_a.copy_from_slice(&sc.s);
-            let mut ti = 0usize;
-            let mut first = true;
-
-            // --- the drop-decision cycle
-            loop {
-                let out = self.env.step(action, &mut self.rng, &mut sc.obs);
-                report.agent_steps += 1;
-                ti += 1;
-                if learn && p.ga_clock == GaClock::AgentSteps {
-                    self.time += 1.0;
-                }
-                scale_into(&sc.obs, self.env.bounds(), &mut sc.s);
-                if let Some(path) = report.path.as_mut() {
-                    path.push(PathPoint {
-                        state: self.env.true_state(),
-                        action: Some(action),
-                        new_match_set: first,
-                        forced_drop: out.forced_drop,
-                    });
-                }
-                first = false;
-                if out.done {
-                    report.reached_goal = true;
-                    if learn {
-                        let tt = match p.reward_time {
-                            RewardTime::MacroSteps => report.macro_steps,
-                            RewardTime::AgentSteps => report.agent_steps,
-                            RewardTime::MacroStepsToGo => 1,
-                        };
-                        let target = (-p.phi * tt as f64).exp() * out.reward;
-                        self.update_set(&sc.a, &sc.a_formed, &sc.s_a, target);
-                        if explore {
-                            let mut live = [&mut sc.a, &mut sc.a_formed];
-                            report.ga_events += usize::from(self.run_ga_in(0, 1, &mut live));
-                        }
-                    }
-                    return Ok(report);
-                }
-                if out.forced_drop {
-                    report.drops.forced += 1;
-                    break;
-                }
-                if ti >= p.t_drop {
-                    report.drops.t_drop += 1;
-                    break;
-                }
-                if sc.a.is_empty() {
-                    report.drops.no_match += 1;
-                    break;
-                }
-                // every member of [A] recomputes matching and action
-                self.evaluate(&sc.a, &sc.s);
-                let n_match =
-                    sc.a.iter()
-                        .filter(|&&i| self.pop.classifiers()[i].act.is_some())
-                        .count();
-                if n_match == 0 {
-                    report.drops.no_match += 1;
-                    break;
-                }
-                if n_match < sc.a.len() {
-                    let pick = self.pick_member(&sc.a, &sc.s, explore);
-                    let pick_matches = self.pop.classifiers()[pick].act.is_some();
-                    let cls = self.pop.classifiers();
-                    sc.keep.clear();
-                    sc.keep.extend(
-                        sc.a.iter()
-                            .copied()
-                            .filter(|&i| cls[i].act.is_some() == pick_matches),
-                    );
-                    std::mem::swap(&mut sc.a, &mut sc.keep);
-                    if !pick_matches {
-                        report.drops.partial_match += 1;
-                        break;
-                    }
-                }
-                // the members now all match; do they agree?
-                let a0 = self.pop.classifiers()[sc.a[0]].act;
-                let agree = sc.a.iter().all(|&i| self.pop.classifiers()[i].act == a0);
-                let new_action = if agree {
-                    a0.expect("members match")
-                } else {
-                    let pick = self.pick_member(&sc.a, &sc.s, explore);
-                    let cls = self.pop.classifiers();
-                    let winner = cls[pick].act.expect("members match");
-                    sc.a.retain(|&i| cls[i].act == Some(winner));
-                    winner
-                };
-                if new_action != action {
-                    report.action_switches += 1;
-                    action = new_action;
-                }
-            }
-            // the dropped set becomes [A]-1
-            std::mem::swap(&mut sc.prev, &mut sc.a);
-            std::mem::swap(&mut sc.prev_formed, &mut sc.a_formed);
-            sc.s_prev.copy_from_slice(&sc.s_a);
-            prev_ti = ti;
-            has_prev = true;
         }
         Ok(report)
+    }
+
+    /// Form \[M\] for the current state (covering on explore trials only),
+    /// count the macro step and fill the prediction array; returns the best
+    /// prediction (`None`: \[M\] is empty).
+    fn form_match_set(
+        &mut self,
+        learn: bool,
+        explore: bool,
+        sc: &mut Scratch,
+        report: &mut TrialReport,
+    ) -> Result<Option<f64>, TcsError> {
+        self.match_set(&sc.s, &mut sc.m);
+        if explore {
+            let (failed, created) =
+                self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
+            report.covering_failures += failed;
+            report.covered += created;
+        }
+        report.macro_steps += 1;
+        if learn && self.params.ga_clock == GaClock::MacroSteps {
+            self.time += 1.0;
+        }
+        Ok(self.prediction_array(&sc.m, &sc.s, &mut sc.pa))
+    }
+
+    /// \[A\]-1, which lasted `prev_ti` agent steps, gets the discounted best
+    /// prediction `max_p` of the new state; then its GA (explore trials).
+    fn update_previous(
+        &mut self,
+        prev_ti: usize,
+        max_p: Option<f64>,
+        explore: bool,
+        sc: &mut Scratch,
+        report: &mut TrialReport,
+    ) {
+        let p = &self.params;
+        let macro_discount = match p.reward_time {
+            RewardTime::MacroStepsToGo => (-p.phi).exp(),
+            _ => 1.0,
+        };
+        let target = macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
+        self.update_set(&sc.prev, &sc.prev_formed, &sc.s_prev, target);
+        if explore {
+            let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
+            report.ga_events += usize::from(self.run_ga_in(1, 2, &mut live));
+        }
+    }
+
+    /// Choose the system action (a random one if \[M\] advocates none) and
+    /// form \[A\] and its formed copy; returns the action.
+    fn form_action_set(
+        &mut self,
+        explore: bool,
+        sc: &mut Scratch,
+        report: &mut TrialReport,
+    ) -> usize {
+        let action = match self.select_action(&sc.pa, explore) {
+            Some(a) => a,
+            None => {
+                report.empty_match_sets += 1;
+                self.rng.gen_range(0..self.env.n_actions())
+            }
+        };
+        sc.a.clear();
+        sc.a.extend(
+            sc.m.iter()
+                .copied()
+                .filter(|&i| self.pop.classifiers()[i].act == Some(action)),
+        );
+        sc.a_formed.clear();
+        sc.a_formed.extend_from_slice(&sc.a);
+        sc.s_a.copy_from_slice(&sc.s);
+        action
+    }
+
+    /// The drop-decision cycle: act, and after each agent step either stop
+    /// (goal: \[A\] is rewarded; bump, `t_drop` or a drop decision: \[A\] is
+    /// dropped) or let \[A\] decide the next action ([`Self::decide`]).
+    fn drop_cycle(
+        &mut self,
+        mut action: usize,
+        learn: bool,
+        explore: bool,
+        sc: &mut Scratch,
+        report: &mut TrialReport,
+    ) -> CycleEnd {
+        let mut ti = 0usize;
+        loop {
+            let out = self.env.step(action, &mut self.rng, &mut sc.obs);
+            report.agent_steps += 1;
+            ti += 1;
+            if learn && self.params.ga_clock == GaClock::AgentSteps {
+                self.time += 1.0;
+            }
+            scale_into(&sc.obs, self.env.bounds(), &mut sc.s);
+            if let Some(path) = report.path.as_mut() {
+                path.push(PathPoint {
+                    state: self.env.true_state(),
+                    action: Some(action),
+                    new_match_set: ti == 1,
+                    forced_drop: out.forced_drop,
+                });
+            }
+            if out.done {
+                report.reached_goal = true;
+                if learn {
+                    self.reward_goal(out.reward, explore, sc, report);
+                }
+                return CycleEnd::Goal;
+            }
+            let dropped = if out.forced_drop {
+                report.drops.forced += 1;
+                true
+            } else if ti >= self.params.t_drop {
+                report.drops.t_drop += 1;
+                true
+            } else {
+                match self.decide(explore, sc, report) {
+                    Some(next) => {
+                        if next != action {
+                            report.action_switches += 1;
+                            action = next;
+                        }
+                        false
+                    }
+                    None => true,
+                }
+            };
+            if dropped {
+                return CycleEnd::Dropped { agent_steps: ti };
+            }
+        }
+    }
+
+    /// \[A\] reached the goal: update it with the immediate reward, then its
+    /// GA (explore trials).
+    fn reward_goal(
+        &mut self,
+        reward: f64,
+        explore: bool,
+        sc: &mut Scratch,
+        report: &mut TrialReport,
+    ) {
+        let p = &self.params;
+        let tt = match p.reward_time {
+            RewardTime::MacroSteps => report.macro_steps,
+            RewardTime::AgentSteps => report.agent_steps,
+            RewardTime::MacroStepsToGo => 1,
+        };
+        let target = (-p.phi * tt as f64).exp() * reward;
+        self.update_set(&sc.a, &sc.a_formed, &sc.s_a, target);
+        if explore {
+            let mut live = [&mut sc.a, &mut sc.a_formed];
+            report.ga_events += usize::from(self.run_ga_in(0, 1, &mut live));
+        }
+    }
+
+    /// Every member of \[A\] processes the new state. Returns the action
+    /// \[A\] now advocates, with \[A\] pruned to the members that advocate
+    /// it, or `None` (the drop counted) if \[A\] is to be dropped:
+    ///
+    /// - no member matches;
+    /// - some match: a member picked as in action selection decides; if it
+    ///   does not match, \[A\] keeps the non-matching members and drops;
+    ///   if it matches, the non-matching members leave;
+    /// - the matching members disagree: a member picked as in action
+    ///   selection decides and the others leave.
+    fn decide(
+        &mut self,
+        explore: bool,
+        sc: &mut Scratch,
+        report: &mut TrialReport,
+    ) -> Option<usize> {
+        if sc.a.is_empty() {
+            report.drops.no_match += 1;
+            return None;
+        }
+        self.evaluate(&sc.a, &sc.s);
+        let cls = self.pop.classifiers();
+        let n_match = sc.a.iter().filter(|&&i| cls[i].act.is_some()).count();
+        if n_match == 0 {
+            report.drops.no_match += 1;
+            return None;
+        }
+        if n_match < sc.a.len() {
+            let pick = self.pick_member(&sc.a, &sc.s, explore);
+            let cls = self.pop.classifiers();
+            let pick_matches = cls[pick].act.is_some();
+            sc.keep.clear();
+            sc.keep.extend(
+                sc.a.iter()
+                    .copied()
+                    .filter(|&i| cls[i].act.is_some() == pick_matches),
+            );
+            std::mem::swap(&mut sc.a, &mut sc.keep);
+            if !pick_matches {
+                report.drops.partial_match += 1;
+                return None;
+            }
+        }
+        let cls = self.pop.classifiers();
+        let a0 = cls[sc.a[0]].act;
+        if sc.a.iter().all(|&i| cls[i].act == a0) {
+            return a0;
+        }
+        let pick = self.pick_member(&sc.a, &sc.s, explore);
+        let cls = self.pop.classifiers();
+        let winner = cls[pick].act;
+        sc.a.retain(|&i| cls[i].act == winner);
+        winner
     }
 
     /// Every classifier processes `s`; `m` receives those that match and

@@ -4,7 +4,7 @@ use proptest::prelude::*;
 use stcs::env::{scale_into, Environment};
 use stcs::net::Activation;
 use stcs::rng::rng_from_seed;
-use stcs_envs::robot::{Robot, RobotConfig};
+use stcs_envs::robot::{LightInput, Robot, RobotConfig};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 const IR_LEFT: usize = 0;
@@ -83,6 +83,32 @@ fn light_rises_facing_the_light_and_falls_turning_away() {
     // Closer to the light, brighter.
     let near = place(&mut robot, -0.7, -0.7, toward)[LIGHT_FRONT];
     assert!(near > facing);
+}
+
+/// `light_input = "dark_high"` is the default reading mirrored: 1 facing
+/// away, lower facing the light; IR is unchanged.
+#[test]
+fn dark_high_light_input_mirrors_the_default() {
+    let mut bright = quiet();
+    let mut dark = Robot::new(RobotConfig {
+        light_input: LightInput::DarkHigh,
+        ..bright.config().clone()
+    })
+    .unwrap();
+    for heading in [0.0, FRAC_PI_4, 1.0, PI] {
+        for (x, y) in [(-0.8, -0.8), (0.9, 0.3), (-0.95, 0.0)] {
+            let b = place(&mut bright, x, y, heading);
+            let d = place(&mut dark, x, y, heading);
+            assert_eq!(b[..3], d[..3], "IR differs");
+            for i in 3..6 {
+                assert!((b[i] + d[i] - 1.0).abs() < 1e-12, "{b:?} {d:?}");
+            }
+        }
+    }
+    assert_eq!(
+        place(&mut dark, -0.8, -0.8, FRAC_PI_4 + PI)[LIGHT_FRONT],
+        1.0
+    );
 }
 
 #[test]

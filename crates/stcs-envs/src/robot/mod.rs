@@ -47,6 +47,7 @@ use kinematics::{
     action_wheels, integrate, wrap_heading, wrap_signed, BODY_RADIUS, MAX_WHEEL_SPEED,
 };
 use rand::Rng;
+pub use sensors::LightInput;
 use sensors::SensorNoise;
 use serde::{Deserialize, Serialize};
 use stcs::env::{Environment, Optimum, Outcome, StateError};
@@ -86,6 +87,10 @@ pub struct RobotConfig {
     pub goal_min_sum: f64,
     /// Reward on reaching the goal. Paper: 1000. Allowed `(0, 1e6]`.
     pub goal_reward: f64,
+    /// How light readings become inputs: `bright_high` (default) or
+    /// `dark_high` (the Webots reading scaled without a flip); see
+    /// [`LightInput`].
+    pub light_input: LightInput,
 }
 
 impl Default for RobotConfig {
@@ -102,6 +107,7 @@ impl Default for RobotConfig {
             start_max_sum: -1.5,
             goal_min_sum: 1.6,
             goal_reward: 1000.0,
+            light_input: LightInput::BrightHigh,
         }
     }
 }
@@ -336,6 +342,7 @@ impl Robot {
             &self.world,
             self.pose,
             self.config.light_intensity,
+            self.config.light_input,
             &SensorNoise::NONE,
             obs,
         );
@@ -447,7 +454,14 @@ impl Robot {
         for m in noise.light.iter_mut() {
             *m = 1.0 + c.light_noise * (2.0 * rng.gen::<f64>() - 1.0);
         }
-        sensors::observe(&self.world, self.pose, c.light_intensity, &noise, obs);
+        sensors::observe(
+            &self.world,
+            self.pose,
+            c.light_intensity,
+            c.light_input,
+            &noise,
+            obs,
+        );
     }
 
     /// Run the [`ScriptedController`] from `n` fixed-seed random starts and

@@ -9,11 +9,26 @@
 //!   `[0 500, 0.2 10]` (bright = low), linear, clamped. The box does not shadow
 //!   the light (Webots' default `occlusion FALSE`).
 //!
-//! Observations are flipped so that *near* and *bright* read high, each in
-//! `[0, 1]` before noise: IR `value/1023`, light `(500 − LS)/490`.
+//! Observations are in `[0, 1]` before noise. IR is `value/1023`, so *near*
+//! reads high. Light depends on [`LightInput`]: by default flipped so that
+//! *bright* reads high, `(500 − LS)/490`; or the Webots reading scaled as it
+//! is, `(LS − 10)/490`, so that *dark* reads high.
 
 use super::kinematics::Pose;
 use super::world::{World, LIGHT_POSITION};
+
+/// How a light reading becomes a network input.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LightInput {
+    /// `(500 − LS)/490`: bright reads 1, dark 0 (our reading of "near and
+    /// bright meaning high").
+    #[default]
+    BrightHigh,
+    /// `(LS − 10)/490`: the Webots sensor range scaled into `[0, 1]` as the
+    /// paper says, without a flip, so dark reads 1 and bright 0.
+    DarkHigh,
+}
 
 /// A sensor's mount on the robot, in the robot frame (forward = +x, left = +y).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -116,15 +131,25 @@ impl SensorNoise {
 
 /// Write the observation `[ir_left, ir_front, ir_right, light_left,
 /// light_front, light_right]` at `pose` into `obs` (length 6): IR as
-/// `value/1023`, light as `(500 − LS)/490`, with the Webots readings
+/// `value/1023`, light as `light` says, with the Webots readings
 /// multiplied by `noise` first. Noisy values can leave `[0, 1]` slightly; the
 /// engine clamps when scaling.
 #[inline]
-pub fn observe(world: &World, pose: Pose, intensity: f64, noise: &SensorNoise, obs: &mut [f64]) {
+pub fn observe(
+    world: &World,
+    pose: Pose,
+    intensity: f64,
+    light: LightInput,
+    noise: &SensorNoise,
+    obs: &mut [f64],
+) {
     for (i, s) in SENSOR_POSES.iter().enumerate() {
         obs[i] = ir_value(world, pose, s) * noise.ir[i] / IR_MAX;
         let ls = light_value(irradiance(pose, s, intensity)) * noise.light[i];
-        obs[3 + i] = (LS_DARK - ls) / (LS_DARK - LS_BRIGHT);
+        obs[3 + i] = match light {
+            LightInput::BrightHigh => (LS_DARK - ls) / (LS_DARK - LS_BRIGHT),
+            LightInput::DarkHigh => (ls - LS_BRIGHT) / (LS_DARK - LS_BRIGHT),
+        };
     }
 }
 

@@ -51,6 +51,16 @@ fn read_run(dir: &Path) -> Result<Run> {
     })
 }
 
+/// The lower edge of a mean's ±1 sd band. Every plotted metric is
+/// non-negative, so the band stops at 0.
+fn band_low(mean: f64, sd: f64) -> f64 {
+    if mean >= 0.0 {
+        (mean - sd).max(0.0)
+    } else {
+        mean - sd
+    }
+}
+
 /// `(trial, mean, sd)` across repeats of one column, `scale`d.
 fn series(run: &Run, column: &str, scale: f64) -> Vec<(f64, f64, f64)> {
     let Some(c) = METRICS_COLUMNS.iter().position(|n| *n == column) else {
@@ -105,7 +115,7 @@ where
     let (mut x1, mut y0, mut y1) = (1.0f64, f64::INFINITY, f64::NEG_INFINITY);
     for &(t, m, s) in pts {
         x1 = x1.max(t);
-        y0 = y0.min(m - s);
+        y0 = y0.min(band_low(m, s));
         y1 = y1.max(m + s);
     }
     if !y0.is_finite() || !y1.is_finite() {
@@ -136,7 +146,7 @@ where
         .map_err(err)?;
     for l in lines {
         let mut band: Vec<(f64, f64)> = l.points.iter().map(|&(t, m, s)| (t, m + s)).collect();
-        band.extend(l.points.iter().rev().map(|&(t, m, s)| (t, m - s)));
+        band.extend(l.points.iter().rev().map(|&(t, m, s)| (t, band_low(m, s))));
         chart
             .draw_series(std::iter::once(Polygon::new(
                 band,
@@ -352,4 +362,16 @@ fn serde_plain<T: serde::Serialize>(v: &T) -> String {
         .ok()
         .and_then(|v| v.as_str().map(str::to_string))
         .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::band_low;
+
+    #[test]
+    fn sd_band_of_a_non_negative_mean_stops_at_zero() {
+        assert_eq!(band_low(5.0, 2.0), 3.0);
+        assert_eq!(band_low(5.0, 9.0), 0.0);
+        assert_eq!(band_low(-1.0, 1.0), -2.0);
+    }
 }

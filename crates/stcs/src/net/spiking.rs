@@ -687,6 +687,7 @@ mod tests {
                         network_steps: steps,
                         high_spikes: 1 + round % steps.min(4),
                         lif_threshold: [1.0, 1.0, 0.0, 0.7, -0.2, 1.0][round],
+                        lif_c: [0.0, 0.0, 0.0, 0.3, 0.0, -0.1][round],
                         ..NetParams::default()
                     };
                     let init = InitSpec {

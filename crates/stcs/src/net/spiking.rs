@@ -295,9 +295,9 @@ impl Network for Spiking {
         activation(counts, params)
     }
 
-    /// Networks with the same hidden layer size (up to
-    /// [`lanes::MAX_HIDDEN`]) are evaluated four at a time by one kernel
-    /// whose lanes are the networks; see `net/spiking/lanes.rs`.
+    /// Networks with the same hidden layer size (up to 8 neurons) are
+    /// evaluated four at a time by one kernel whose lanes are the networks
+    /// (`net/spiking/lanes.rs`); the results are those of `activate`.
     fn activate_all<T>(
         items: &mut [T],
         input: &[f64],

@@ -8,12 +8,14 @@
 //! network, so each operation is written once for all lanes and the
 //! compiler turns it into vector instructions.
 //!
-//! Every lane performs exactly the operations of `Spiking::run_fixed`, in
-//! the same order (inputs ascending, then hidden neurons ascending, from
-//! `+0.0`), so each network's outputs and new state are bit for bit those
-//! of [`Network::activate`]. Networks whose hidden layer has a size no other
-//! network shares within the batch, or more than [`MAX_HIDDEN`] neurons, or
-//! that see more than [`MAX_INPUTS`] inputs, take `activate` itself.
+//! Every lane adds the same terms as `Spiking::run_fixed`, in the same
+//! order (inputs ascending, then hidden neurons ascending, from `+0.0`), and
+//! updates each neuron with [`Lif::step_lanes`], which gives the same bits
+//! as the scalar `Lif::step`; so each network's outputs and new state are
+//! bit for bit those of [`Network::activate`]. The networks left in a queue
+//! that never filled, those with more than [`MAX_HIDDEN`] hidden neurons,
+//! tasks with more than [`MAX_INPUTS`] inputs, and a threshold or reset
+//! value of `-0.0` take `activate` itself.
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, NetParams, Network};

@@ -111,6 +111,29 @@ fn dark_high_light_input_mirrors_the_default() {
     );
 }
 
+/// Narrow bumpers at ±45° miss a head-on contact: the robot is blocked at
+/// the wall but does not bump; a contact at 45° still bumps.
+#[test]
+fn narrow_bumpers_miss_a_head_on_contact() {
+    let mut robot = Robot::new(RobotConfig {
+        bumper_half_width: 15.0,
+        slip_noise: 0.0,
+        ..RobotConfig::default()
+    })
+    .unwrap();
+    let mut rng = rng_from_seed(7);
+    let mut obs = [0.0; 6];
+    place(&mut robot, 0.9, -0.85, 0.0);
+    for _ in 0..40 {
+        assert!(!robot.step(0, &mut rng, &mut obs).forced_drop);
+    }
+    assert_eq!(robot.bumps(), 0);
+    assert!(robot.pose().x > 0.9 && robot.pose().x < 1.0 - robot.robot_radius() + 1e-9);
+    place(&mut robot, 0.9, -0.6, FRAC_PI_4);
+    let bumped = (0..40).any(|_| robot.step(0, &mut rng, &mut obs).forced_drop);
+    assert!(bumped, "no bump at 45 degrees");
+}
+
 #[test]
 fn driving_into_a_wall_blocks_and_bumps() {
     let mut robot = Robot::default();

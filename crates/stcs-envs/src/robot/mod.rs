@@ -16,8 +16,9 @@
 //! still follows the wheels), so a robot can turn away from a wall or out of
 //! a corner.
 //!
-//! **Bumpers**: if the first blocked substep's contact point lies in the front
-//! half of the robot (bumpers at ±45°, each covering ±45°), the robot bumps:
+//! **Bumpers**: if the first blocked substep's contact point lies on a bumper
+//! (centred at ±45°, each covering ±[`RobotConfig::bumper_half_width`],
+//! by default 45°, so together the front half), the robot bumps:
 //! it reverses [`RobotConfig::reverse_distance`] straight back (clipped at
 //! obstacles) *within the same agent step* (the reversal costs no agent
 //! steps), the bump counter rises, and the step returns
@@ -78,6 +79,11 @@ pub struct RobotConfig {
     pub substeps: usize,
     /// Distance reversed after a bump, m. Paper: 10 cm. Allowed `[0, 0.5]`.
     pub reverse_distance: f64,
+    /// Half the angular width of each bumper, degrees. The two bumpers
+    /// are centred at ±45°; a contact whose bearing is within this of a
+    /// centre bumps. Default 45: together they cover the front half.
+    /// Allowed `[0, 45]`.
+    pub bumper_half_width: f64,
     /// Light intensity, W (with attenuation `1/(4π d²)`). Paper: a 15 W bulb.
     /// Allowed `(0, 1000]`.
     pub light_intensity: f64,
@@ -103,6 +109,7 @@ impl Default for RobotConfig {
             dt: 0.064,
             substeps: 4,
             reverse_distance: 0.10,
+            bumper_half_width: 45.0,
             light_intensity: 15.0,
             start_max_sum: -1.5,
             goal_min_sum: 1.6,
@@ -190,6 +197,14 @@ impl RobotConfig {
             0.5,
             false,
             "[0, 0.5]",
+        )?;
+        range(
+            "bumper_half_width",
+            self.bumper_half_width,
+            0.0,
+            45.0,
+            false,
+            "[0, 45]",
         )?;
         range(
             "light_intensity",
@@ -402,7 +417,7 @@ impl Robot {
                         (contact.y - self.pose.y).atan2(contact.x - self.pose.x)
                             - self.pose.heading,
                     );
-                    bumped = bearing.abs() <= std::f64::consts::FRAC_PI_2;
+                    bumped = self.bumper_hit(bearing);
                     blocked = true;
                     self.pose.heading = next.heading;
                 }
@@ -418,6 +433,18 @@ impl Robot {
             reward: if done { self.config.goal_reward } else { 0.0 },
             done,
             forced_drop: bumped,
+        }
+    }
+
+    /// Whether a contact at `bearing` (radians from the heading) presses a
+    /// bumper.
+    fn bumper_hit(&self, bearing: f64) -> bool {
+        use std::f64::consts::{FRAC_PI_2, FRAC_PI_4};
+        let w = self.config.bumper_half_width;
+        if w >= 45.0 {
+            bearing.abs() <= FRAC_PI_2
+        } else {
+            (bearing.abs() - FRAC_PI_4).abs() <= w.to_radians()
         }
     }
 

@@ -67,9 +67,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Run(a) => run_cmd(a)?,
         Command::Resume(a) => {
             let (mut config, path) = config::load_run_config(&a.dir)?;
-            if a.threads == Some(0) {
-                bail!("--threads 0 is out of range: must be at least 1");
-            }
+            check_threads(a.threads)?;
             if let Some(trials) = a.trials {
                 extend(&a.dir, &path, &mut config, trials)?;
             }
@@ -185,9 +183,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             );
         }
     }
-    if a.threads == Some(0) {
-        bail!("--threads 0 is out of range: must be at least 1");
-    }
+    check_threads(a.threads)?;
     let dir = a
         .out
         .clone()
@@ -228,6 +224,14 @@ fn run_cmd(a: RunArgs) -> Result<()> {
     };
     start(&plan)?;
     eprintln!("finished: {}", dir.display());
+    Ok(())
+}
+
+/// `--threads`, if given, must be at least 1.
+fn check_threads(threads: Option<usize>) -> Result<()> {
+    if threads == Some(0) {
+        bail!("--threads 0 is out of range: must be at least 1");
+    }
     Ok(())
 }
 

@@ -668,6 +668,19 @@ mod tests {
         }
     }
 
+    /// `n` random inputs: in `[0, 1)`, or if `wide` in `[-0.5, 2.5)`.
+    pub(super) fn test_input(rng: &mut impl Rng, n: usize, wide: bool) -> Vec<f64> {
+        (0..n)
+            .map(|_| {
+                if wide {
+                    rng.gen_range(-0.5..2.5)
+                } else {
+                    rng.gen()
+                }
+            })
+            .collect()
+    }
+
     fn bits(m: &[f64]) -> Vec<u64> {
         m.iter().map(|x| x.to_bits()).collect()
     }
@@ -700,15 +713,7 @@ mod tests {
                     }
                     let mut reference = Reference::new(net.genome());
                     for call in 0..12 {
-                        let x: Vec<f64> = (0..n_in)
-                            .map(|_| {
-                                if call % 5 == 4 {
-                                    rng.gen_range(-0.5..2.5)
-                                } else {
-                                    rng.gen()
-                                }
-                            })
-                            .collect();
+                        let x = test_input(&mut rng, n_in, call % 5 == 4);
                         let got = net.activate(&x, &p);
                         let want = reference.activate(&x, &p);
                         assert_eq!(got, want, "h={hidden} n_in={n_in} round={round}");

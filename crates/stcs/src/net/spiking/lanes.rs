@@ -55,6 +55,7 @@ pub(super) fn activate_all<T>(
         return;
     }
     let lif = Lif::new(params);
+    let zero_c = lif.c.to_bits() == 0;
     let steps = params.network_steps;
     let mut queues: [[Option<&mut T>; LANES]; MAX_HIDDEN] = Default::default();
     let mut lens = [0usize; MAX_HIDDEN];
@@ -73,7 +74,7 @@ pub(super) fn activate_all<T>(
         lens[q] = 0;
         let mut batch = std::mem::take(&mut queues[q]).map(|item| item.expect("a full queue"));
         let nets = batch.each_mut().map(|item| net(item));
-        let counts = if lif.c.to_bits() == 0 {
+        let counts = if zero_c {
             run_h::<true>(h, nets, input, lif, steps)
         } else {
             run_h::<false>(h, nets, input, lif, steps)
@@ -253,9 +254,9 @@ fn run<const H: usize, const ZERO_C: bool>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::net::spiking::tests::test_input;
     use crate::net::InitSpec;
     use crate::rng::rng_from_seed;
-    use rand::Rng;
 
     fn state_bits(n: &Spiking) -> Vec<u64> {
         let (m_in, m_hidden, m_out) = n.potentials();
@@ -297,15 +298,7 @@ mod tests {
                     .collect();
                 let mut alone = nets.clone();
                 for call in 0..8 {
-                    let x: Vec<f64> = (0..n_in)
-                        .map(|_| {
-                            if call % 4 == 3 {
-                                rng.gen_range(-0.5..2.5)
-                            } else {
-                                rng.gen()
-                            }
-                        })
-                        .collect();
+                    let x = test_input(&mut rng, n_in, call % 4 == 3);
                     let mut got = vec![None; nets.len()];
                     let mut tagged: Vec<(usize, &mut Spiking)> =
                         nets.iter_mut().enumerate().collect();

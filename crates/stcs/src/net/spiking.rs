@@ -30,27 +30,77 @@ pub struct Spiking {
     n_in: usize,
     /// Hidden neurons.
     h: usize,
-    /// Effective input->hidden weights, *input-major*: row `i` holds the
-    /// `h` weights from input `i` (index `i * h + j`); `0` for an empty site.
-    w_in: Vec<f64>,
-    /// Effective hidden->hidden weights, target-major (index `j * h + k`,
-    /// from `k` to `j`), the presynaptic sign applied.
-    w_rec: Vec<f64>,
-    /// Effective hidden->output weights, one row of `h` per output, the
-    /// presynaptic sign applied.
-    w_out: Vec<f64>,
-    /// The previous network step's hidden spikes as masks (all ones = spiked); state.
-    s_prev: Vec<u64>,
-    /// Scratch of the general path: input currents of the hidden neurons.
-    current: Vec<f64>,
-    /// Scratch of the general path: this step's hidden spikes (masks).
-    s_cur: Vec<u64>,
-    /// Membrane potentials of the input neurons.
-    m_in: Vec<f64>,
-    /// Membrane potentials of the hidden neurons.
-    m_hidden: Vec<f64>,
-    /// Membrane potentials of the output neurons.
-    m_out: [f64; OUTPUTS],
+    /// The effective weights and the dynamic state in one block, laid out
+    /// by [`Layout`]: \[M\] formation reads every network once per macro
+    /// step, and one block is fewer cache lines and pointers to follow
+    /// than a vector per part.
+    buf: Box<[f64]>,
+}
+
+/// Largest hidden layer with a kernel of its own (`Spiking::run_fixed`);
+/// larger ones take `Spiking::run_general`, which needs scratch space.
+const MAX_FIXED: usize = 8;
+
+/// Where each part of a network's weights and state lives in its buffer,
+/// in this order (lengths for `n_in` inputs and `h` hidden neurons):
+///
+/// - `w_in` (`n_in * h`): input->hidden weights, *input-major*: row `i`
+///   holds the `h` weights from input `i`; `0` for an empty site.
+/// - `w_rec` (`h * h`): hidden->hidden weights, target-major (index
+///   `j * h + k`, from `k` to `j`), the presynaptic sign applied.
+/// - `w_out` (`OUTPUTS * h`): hidden->output weights, one row of `h` per
+///   output, the presynaptic sign applied.
+/// - the state: `m_in` (`n_in`), `m_hidden` (`h`) and `m_out` (`OUTPUTS`)
+///   membrane potentials, then `s_prev` (`h`), the previous network step's
+///   hidden spikes as masks stored in the `f64`'s bits (all ones = spiked).
+/// - scratch of the general path (`2 * h`, only if `h > MAX_FIXED`): the
+///   hidden neurons' input currents and this step's hidden spikes.
+#[derive(Clone, Copy)]
+struct Layout {
+    n_in: usize,
+    h: usize,
+}
+
+impl Layout {
+    fn w_rec(self) -> usize {
+        self.n_in * self.h
+    }
+    fn w_out(self) -> usize {
+        self.w_rec() + self.h * self.h
+    }
+    /// Start of the state (`m_in`).
+    fn state(self) -> usize {
+        self.w_out() + OUTPUTS * self.h
+    }
+    fn m_hidden(self) -> usize {
+        self.state() + self.n_in
+    }
+    fn m_out(self) -> usize {
+        self.m_hidden() + self.h
+    }
+    fn s_prev(self) -> usize {
+        self.m_out() + OUTPUTS
+    }
+    /// End of the state.
+    fn scratch(self) -> usize {
+        self.s_prev() + self.h
+    }
+    fn len(self) -> usize {
+        self.scratch() + if self.h > MAX_FIXED { 2 * self.h } else { 0 }
+    }
+}
+
+/// A network's buffer split into its parts (see [`Layout`]).
+struct Parts<'a> {
+    w_in: &'a [f64],
+    w_rec: &'a [f64],
+    w_out: &'a [f64],
+    m_in: &'a mut [f64],
+    m_hidden: &'a mut [f64],
+    m_out: &'a mut [f64],
+    s_prev: &'a mut [f64],
+    /// Empty unless `h > MAX_FIXED`.
+    scratch: &'a mut [f64],
 }
 
 /// LIF constants of one activation.
@@ -132,7 +182,52 @@ impl Spiking {
 
     /// Membrane potentials of the input, hidden and output neurons.
     pub fn potentials(&self) -> (&[f64], &[f64], &[f64; OUTPUTS]) {
-        (&self.m_in, &self.m_hidden, &self.m_out)
+        let l = self.layout();
+        let m_out = self.buf[l.m_out()..l.s_prev()]
+            .try_into()
+            .expect("OUTPUTS potentials");
+        (
+            &self.buf[l.state()..l.m_hidden()],
+            &self.buf[l.m_hidden()..l.m_out()],
+            m_out,
+        )
+    }
+
+    fn layout(&self) -> Layout {
+        Layout {
+            n_in: self.n_in,
+            h: self.h,
+        }
+    }
+
+    /// The buffer split into its parts.
+    fn parts(&mut self) -> Parts<'_> {
+        self.parts_with(self.h)
+    }
+
+    /// [`parts`](Self::parts) for a network with `h` hidden neurons: a
+    /// constant `h` makes the offsets constants.
+    #[inline(always)]
+    fn parts_with(&mut self, h: usize) -> Parts<'_> {
+        debug_assert_eq!(h, self.h);
+        let l = Layout { n_in: self.n_in, h };
+        let (weights, state) = self.buf.split_at_mut(l.state());
+        let (w_in, weights) = weights.split_at(l.w_rec());
+        let (w_rec, w_out) = weights.split_at(l.h * l.h);
+        let (m_in, state) = state.split_at_mut(l.n_in);
+        let (m_hidden, state) = state.split_at_mut(l.h);
+        let (m_out, state) = state.split_at_mut(OUTPUTS);
+        let (s_prev, scratch) = state.split_at_mut(l.h);
+        Parts {
+            w_in,
+            w_rec,
+            w_out,
+            m_in,
+            m_hidden,
+            m_out,
+            s_prev,
+            scratch,
+        }
     }
 
     /// `steps` network steps for a hidden layer of exactly `H` neurons:
@@ -146,19 +241,22 @@ impl Spiking {
     /// neurons ascending, from `0.0`), so both give bit-identical results.
     #[inline(never)]
     fn run_fixed<const H: usize>(&mut self, input: &[f64], lif: Lif, steps: usize) -> [u64; 3] {
-        debug_assert_eq!(self.h, H);
+        let p = self.parts_with(H);
         // Fixed-length views of the weights: the indices below are provably
         // in bounds, and nothing is copied per call.
-        let w_rec = &self.w_rec[..H * H];
-        let w_out = &self.w_out[..OUTPUTS * H];
+        let w_rec = &p.w_rec[..H * H];
+        let w_out = &p.w_out[..OUTPUTS * H];
         let mut m_hidden = [0.0; H];
-        m_hidden.copy_from_slice(&self.m_hidden);
+        m_hidden.copy_from_slice(p.m_hidden);
         let mut prev = [0u64; H];
-        prev.copy_from_slice(&self.s_prev);
-        let mut m_out = self.m_out;
+        for (s, m) in prev.iter_mut().zip(&*p.s_prev) {
+            *s = m.to_bits();
+        }
+        let mut m_out = [0.0; OUTPUTS];
+        m_out.copy_from_slice(p.m_out);
         let mut counts = [0u64; OUTPUTS];
-        let m_in = &mut self.m_in[..];
-        let w_in = &self.w_in[..];
+        let m_in = p.m_in;
+        let w_in = p.w_in;
         for _ in 0..steps {
             let mut current = [0.0; H];
             for ((m, &x), w) in m_in.iter_mut().zip(input).zip(w_in.chunks_exact(H)) {
@@ -184,44 +282,51 @@ impl Spiking {
             }
             prev = spikes;
         }
-        self.m_hidden.copy_from_slice(&m_hidden);
-        self.s_prev.copy_from_slice(&prev);
-        self.m_out = m_out;
+        p.m_hidden.copy_from_slice(&m_hidden);
+        for (m, s) in p.s_prev.iter_mut().zip(prev) {
+            *m = f64::from_bits(s);
+        }
+        p.m_out.copy_from_slice(&m_out);
         counts
     }
 
-    /// `steps` network steps for any hidden layer size; see
-    /// [`run_fixed`](Self::run_fixed).
+    /// `steps` network steps for any hidden layer size over `MAX_FIXED`
+    /// (any size at all in the tests); see [`run_fixed`](Self::run_fixed).
     fn run_general(&mut self, input: &[f64], lif: Lif, steps: usize) -> [u64; 3] {
         let h = self.h;
+        // Smaller layers have no scratch in their buffer; only the tests
+        // run them here, and they may allocate.
+        let mut scratch = vec![0.0; if h > MAX_FIXED { 0 } else { 2 * h }];
+        let p = self.parts();
+        let (current, s_cur) = if h > MAX_FIXED {
+            p.scratch.split_at_mut(h)
+        } else {
+            scratch.split_at_mut(h)
+        };
+        current.fill(0.0);
         let mut counts = [0u64; OUTPUTS];
         for _ in 0..steps {
-            for ((m, &x), w) in self
-                .m_in
-                .iter_mut()
-                .zip(input)
-                .zip(self.w_in.chunks_exact(h))
-            {
+            for ((m, &x), w) in p.m_in.iter_mut().zip(input).zip(p.w_in.chunks_exact(h)) {
                 let s = lif.step(m, x);
-                for (i, &w) in self.current.iter_mut().zip(w) {
+                for (i, &w) in current.iter_mut().zip(w) {
                     *i += gate(w, s);
                 }
             }
-            for (j, (i, s)) in self.current.iter_mut().zip(&mut self.s_cur).enumerate() {
-                for (&w, &p) in self.w_rec[j * h..(j + 1) * h].iter().zip(&self.s_prev) {
-                    *i += gate(w, p);
+            for (j, (i, s)) in current.iter_mut().zip(&mut *s_cur).enumerate() {
+                for (&w, s) in p.w_rec[j * h..(j + 1) * h].iter().zip(&*p.s_prev) {
+                    *i += gate(w, s.to_bits());
                 }
-                *s = lif.step(&mut self.m_hidden[j], *i);
+                *s = f64::from_bits(lif.step(&mut p.m_hidden[j], *i));
                 *i = 0.0;
             }
-            for (o, row) in self.w_out.chunks_exact(h).enumerate() {
+            for (o, row) in p.w_out.chunks_exact(h).enumerate() {
                 let i = row
                     .iter()
-                    .zip(&self.s_cur)
-                    .fold(0.0, |i, (&w, &s)| i + gate(w, s));
-                counts[o] += lif.step(&mut self.m_out[o], i) & 1;
+                    .zip(&*s_cur)
+                    .fold(0.0, |i, (&w, s)| i + gate(w, s.to_bits()));
+                counts[o] += lif.step(&mut p.m_out[o], i) & 1;
             }
-            self.s_prev.copy_from_slice(&self.s_cur);
+            p.s_prev.copy_from_slice(s_cur);
         }
         counts
     }
@@ -229,39 +334,41 @@ impl Spiking {
     fn build(genome: Genome) -> Self {
         let n_in = genome.n_in();
         let h = genome.hidden();
+        let layout = Layout { n_in, h };
         let w = |s: &Option<f64>| s.unwrap_or(0.0);
-        let mut w_in = Vec::with_capacity(n_in * h);
+        let mut buf = Vec::with_capacity(layout.len());
         for i in 0..n_in {
-            w_in.extend((0..h).map(|j| w(&genome.input_hidden()[j * n_in + i])));
+            buf.extend((0..h).map(|j| w(&genome.input_hidden()[j * n_in + i])));
         }
         // Target-major rows of `h` sites from the hidden neurons, each
         // weight signed by its presynaptic neuron's type.
-        let signed = |sites: &[Option<f64>]| -> Vec<f64> {
-            sites
-                .chunks_exact(h)
-                .flat_map(|row| {
+        for sites in [genome.hidden_hidden(), genome.hidden_output()] {
+            for row in sites.chunks_exact(h) {
+                buf.extend(
                     row.iter()
                         .zip(genome.neurons())
-                        .map(|(s, k)| k.sign() * w(s))
-                })
-                .collect()
-        };
-        let w_rec = signed(genome.hidden_hidden());
-        let w_out = signed(genome.hidden_output());
+                        .map(|(s, k)| k.sign() * w(s)),
+                );
+            }
+        }
+        debug_assert_eq!(buf.len(), layout.state());
+        buf.resize(layout.len(), 0.0);
         Spiking {
             genome,
             n_in,
             h,
-            w_in,
-            w_rec,
-            w_out,
-            s_prev: vec![0; h],
-            current: vec![0.0; h],
-            s_cur: vec![0; h],
-            m_in: vec![0.0; n_in],
-            m_hidden: vec![0.0; h],
-            m_out: [0.0; OUTPUTS],
+            buf: buf.into_boxed_slice(),
         }
+    }
+
+    /// The previous step's hidden spikes as masks (tests).
+    #[cfg(test)]
+    fn prev_masks(&self) -> Vec<u64> {
+        let l = self.layout();
+        self.buf[l.s_prev()..l.scratch()]
+            .iter()
+            .map(|m| m.to_bits())
+            .collect()
     }
 }
 
@@ -269,10 +376,8 @@ impl Network for Spiking {
     const KIND: &'static str = "spiking";
 
     fn reset(&mut self) {
-        self.s_prev.fill(0);
-        self.m_in.fill(0.0);
-        self.m_hidden.fill(0.0);
-        self.m_out = [0.0; OUTPUTS];
+        let l = self.layout();
+        self.buf[l.state()..l.scratch()].fill(0.0);
     }
 
     /// # Panics
@@ -339,7 +444,7 @@ mod tests {
         for _ in 0..5 {
             net.activate(&[1.0], &p);
             // Reset to c = 0: it spiked (1.3 > 1).
-            assert_eq!(net.m_in[0], 0.0);
+            assert_eq!(net.potentials().0[0], 0.0);
         }
         // Seen downstream: input, hidden and output spike 5 times in 5.
         let mut net = chain(Some(1.0), [Some(1.0), None, None]);
@@ -357,7 +462,7 @@ mod tests {
         let mut trace = Vec::new();
         for _ in 0..5 {
             net.activate(&[0.0], &p);
-            trace.push(net.m_in[0]);
+            trace.push(net.potentials().0[0]);
         }
         let expected = [0.3, 0.585, 0.85575, 0.0, 0.3];
         for (m, e) in trace.iter().zip(expected) {
@@ -459,8 +564,8 @@ mod tests {
         exc.activate(&[1.0], &p);
         inh.activate(&[1.0], &p);
         // Excitatory: 0 + (1.8 + 0.3) > 1 -> spiked, reset to 0.
-        assert_eq!(exc.m_out[0], 0.0);
-        assert!((inh.m_out[0] - 0.5).abs() < 1e-12);
+        assert_eq!(exc.potentials().2[0], 0.0);
+        assert!((inh.potentials().2[0] - 0.5).abs() < 1e-12);
         // A target pushed below zero is clamped at zero.
         let mut neg = Spiking::from_parts(
             1,
@@ -472,8 +577,8 @@ mod tests {
         )
         .unwrap();
         neg.activate(&[1.0], &p);
-        assert_eq!(neg.m_out[0], 0.0);
-        assert!((neg.m_out[1] - 0.3).abs() < 1e-12);
+        assert_eq!(neg.potentials().2[0], 0.0);
+        assert!((neg.potentials().2[1] - 0.3).abs() < 1e-12);
     }
 
     #[test]
@@ -493,11 +598,11 @@ mod tests {
         let p = one_step();
         net.activate(&[1.0], &p);
         // Step 1: hidden 1 had no previous spikes: 0.3.
-        assert!((net.m_hidden[1] - 0.3).abs() < 1e-12);
+        assert!((net.potentials().1[1] - 0.3).abs() < 1e-12);
         net.activate(&[1.0], &p);
         // Step 2: 0.3 + 1.0 + 0.3 - 0.015 > 1 -> spike.
-        assert_eq!(net.m_hidden[1], 0.0);
-        assert_eq!(net.s_prev[1], u64::MAX);
+        assert_eq!(net.potentials().1[1], 0.0);
+        assert_eq!(net.prev_masks()[1], u64::MAX);
     }
 
     #[test]
@@ -506,7 +611,7 @@ mod tests {
         let p = NetParams::default();
         net.activate(&[0.3], &p);
         let after_one = net.clone();
-        assert!(net.m_in[0] > 0.0 || net.m_hidden[0] > 0.0);
+        assert!(net.potentials().0[0] > 0.0 || net.potentials().1[0] > 0.0);
         net.activate(&[0.3], &p);
         // The second activation starts from the first one's state, so it
         // differs from a fresh run.
@@ -517,7 +622,7 @@ mod tests {
         net.reset();
         let zero = chain(Some(0.2), [Some(0.5); 3]);
         assert_eq!(net.potentials(), zero.potentials());
-        assert_eq!(net.s_prev, zero.s_prev);
+        assert_eq!(net.prev_masks(), zero.prev_masks());
     }
 
     #[test]
@@ -552,7 +657,7 @@ mod tests {
                 .unwrap();
         net.activate(&[], &p);
         // The hidden neuron integrated `a` each step (and fired at step 4).
-        assert!((net.m_hidden[0] - 0.3).abs() < 1e-12);
+        assert!((net.potentials().1[0] - 0.3).abs() < 1e-12);
     }
 
     /// The fixed-size kernels and the general path agree bit for bit.
@@ -589,7 +694,7 @@ mod tests {
                     let b = general.run_general(&x, lif, 5);
                     assert_eq!(a, b);
                     assert_eq!(fixed.potentials(), general.potentials());
-                    assert_eq!(fixed.s_prev, general.s_prev);
+                    assert_eq!(fixed.prev_masks(), general.prev_masks());
                 }
             }
         }
@@ -721,9 +826,10 @@ mod tests {
                         assert_eq!(bits(m_in), bits(&reference.m_in));
                         assert_eq!(bits(m_hidden), bits(&reference.m_hidden));
                         assert_eq!(bits(m_out), bits(&reference.m_out));
-                        let prev: Vec<bool> = net.s_prev.iter().map(|&s| s == u64::MAX).collect();
+                        let masks = net.prev_masks();
+                        let prev: Vec<bool> = masks.iter().map(|&s| s == u64::MAX).collect();
                         assert_eq!(prev, reference.prev);
-                        assert!(net.s_prev.iter().all(|&s| s == 0 || s == u64::MAX));
+                        assert!(masks.iter().all(|&s| s == 0 || s == u64::MAX));
                         checked += 1;
                     }
                 }
@@ -739,11 +845,8 @@ mod tests {
         let mut net = Spiking::random(2, &InitSpec::default(), &p, &mut rng);
         net.activate(&[0.5, 0.5], &p);
         net.mutate(&p, &mut rng);
-        assert!(net
-            .m_in
-            .iter()
-            .chain(&net.m_hidden)
-            .chain(&net.m_out)
-            .all(|&m| m == 0.0));
+        let (m_in, m_hidden, m_out) = net.potentials();
+        assert!(m_in.iter().chain(m_hidden).chain(m_out).all(|&m| m == 0.0));
+        assert!(net.prev_masks().iter().all(|&s| s == 0));
     }
 }

@@ -142,7 +142,7 @@ impl Lif {
         let mut mask = [0; LANES];
         for l in 0..LANES {
             let x = m[l] + (i[l] + self.a - self.b * m[l]);
-            let v = f64::from_bits(x.to_bits() & u64::from(x > 0.0).wrapping_neg());
+            let v = if x > 0.0 { x } else { 0.0 };
             mask[l] = u64::from(v > self.threshold).wrapping_neg();
             let reset = if ZERO_C {
                 0
@@ -181,28 +181,29 @@ fn run<const H: usize, const ZERO_C: bool>(
     let mut m_hidden = [[0.0; LANES]; H];
     let mut prev = [[0u64; LANES]; H];
     let mut m_out = [[0.0; LANES]; OUTPUTS];
-    for (l, n) in nets.iter().enumerate() {
+    for (l, n) in nets.iter_mut().enumerate() {
         debug_assert_eq!((n.h, n.n_in), (H, n_in));
-        for (i, row) in n.w_in.chunks_exact(H).enumerate() {
+        let p = n.parts_with(H);
+        for (i, row) in p.w_in.chunks_exact(H).enumerate() {
             for j in 0..H {
                 w_in[i][j][l] = row[j];
             }
-            m_in[i][l] = n.m_in[i];
+            m_in[i][l] = p.m_in[i];
         }
-        let rec = &n.w_rec[..H * H];
-        let out = &n.w_out[..OUTPUTS * H];
+        let rec = &p.w_rec[..H * H];
+        let out = &p.w_out[..OUTPUTS * H];
         for j in 0..H {
             for k in 0..H {
                 w_rec[j][k][l] = rec[j * H + k];
             }
-            m_hidden[j][l] = n.m_hidden[j];
-            prev[j][l] = n.s_prev[j];
+            m_hidden[j][l] = p.m_hidden[j];
+            prev[j][l] = p.s_prev[j].to_bits();
         }
         for o in 0..OUTPUTS {
             for j in 0..H {
                 w_out[o][j][l] = out[o * H + j];
             }
-            m_out[o][l] = n.m_out[o];
+            m_out[o][l] = p.m_out[o];
         }
     }
     let mut counts = [[0u64; LANES]; OUTPUTS];
@@ -236,15 +237,16 @@ fn run<const H: usize, const ZERO_C: bool>(
     }
     let mut out = [[0; OUTPUTS]; LANES];
     for (l, n) in nets.iter_mut().enumerate() {
-        for (m, lanes) in n.m_in.iter_mut().zip(&m_in) {
+        let p = n.parts_with(H);
+        for (m, lanes) in p.m_in.iter_mut().zip(&m_in) {
             *m = lanes[l];
         }
         for j in 0..H {
-            n.m_hidden[j] = m_hidden[j][l];
-            n.s_prev[j] = prev[j][l];
+            p.m_hidden[j] = m_hidden[j][l];
+            p.s_prev[j] = f64::from_bits(prev[j][l]);
         }
         for o in 0..OUTPUTS {
-            n.m_out[o] = m_out[o][l];
+            p.m_out[o] = m_out[o][l];
             out[l][o] = counts[o][l];
         }
     }
@@ -264,7 +266,7 @@ mod tests {
             .chain(m_hidden)
             .chain(m_out)
             .map(|m| m.to_bits())
-            .chain(n.s_prev.iter().copied())
+            .chain(n.prev_masks())
             .collect()
     }
 

@@ -3,8 +3,6 @@
 use super::genome::{GenomeError, GenomeKind, OUTPUTS};
 use super::*;
 
-mod lanes;
-
 /// A spiking classifier network (paper section "Spiking Classifiers";
 /// DESIGN.md "Networks").
 ///
@@ -37,9 +35,30 @@ pub struct Spiking {
     buf: Box<[f64]>,
 }
 
-/// Largest hidden layer with a kernel of its own (`Spiking::run_fixed`);
-/// larger ones take `Spiking::run_general`, which needs scratch space.
-const MAX_FIXED: usize = 8;
+/// Largest hidden layer with a kernel of its own (`Spiking::run_fixed`,
+/// and the lane kernels); larger ones take `Spiking::run_general`, which
+/// needs scratch space. Evolved networks grow: in our long runs up to a
+/// few percent had more than 16 hidden neurons.
+const MAX_FIXED: usize = 16;
+
+/// `match` on a hidden layer size: `$body` with the constant `$H` set to
+/// `$h` for the sizes 1 to [`MAX_FIXED`], else `$other`.
+macro_rules! by_hidden_size {
+    ($h:expr, $H:ident => $body:expr, _ => $other:expr) => {
+        by_hidden_size!(@arms $h, $H, $body, $other; 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
+    };
+    (@arms $h:expr, $H:ident, $body:expr, $other:expr; $($n:literal)*) => {
+        match $h {
+            $($n => {
+                const $H: usize = $n;
+                $body
+            })*
+            _ => $other,
+        }
+    };
+}
+
+mod lanes;
 
 /// Where each part of a network's weights and state lives in its buffer,
 /// in this order (lengths for `n_in` inputs and `h` hidden neurons):
@@ -386,17 +405,8 @@ impl Network for Spiking {
         assert_eq!(input.len(), self.n_in, "input length");
         let lif = Lif::new(params);
         let steps = params.network_steps;
-        let counts = match self.h {
-            1 => self.run_fixed::<1>(input, lif, steps),
-            2 => self.run_fixed::<2>(input, lif, steps),
-            3 => self.run_fixed::<3>(input, lif, steps),
-            4 => self.run_fixed::<4>(input, lif, steps),
-            5 => self.run_fixed::<5>(input, lif, steps),
-            6 => self.run_fixed::<6>(input, lif, steps),
-            7 => self.run_fixed::<7>(input, lif, steps),
-            8 => self.run_fixed::<8>(input, lif, steps),
-            _ => self.run_general(input, lif, steps),
-        };
+        let counts = by_hidden_size!(self.h, H => self.run_fixed::<H>(input, lif, steps),
+            _ => self.run_general(input, lif, steps));
         activation(counts, params)
     }
 
@@ -671,7 +681,7 @@ mod tests {
             threshold: p.lif_threshold,
         };
         let mut rng = rng_from_seed(21);
-        for hidden in 1..=8 {
+        for hidden in 1..=MAX_FIXED {
             for n_in in [0, 1, 2, 6] {
                 let init = InitSpec {
                     hidden,
@@ -681,16 +691,8 @@ mod tests {
                 let mut general = fixed.clone();
                 for _ in 0..20 {
                     let x: Vec<f64> = (0..n_in).map(|_| rng.gen()).collect();
-                    let a = match hidden {
-                        1 => fixed.run_fixed::<1>(&x, lif, 5),
-                        2 => fixed.run_fixed::<2>(&x, lif, 5),
-                        3 => fixed.run_fixed::<3>(&x, lif, 5),
-                        4 => fixed.run_fixed::<4>(&x, lif, 5),
-                        5 => fixed.run_fixed::<5>(&x, lif, 5),
-                        6 => fixed.run_fixed::<6>(&x, lif, 5),
-                        7 => fixed.run_fixed::<7>(&x, lif, 5),
-                        _ => fixed.run_fixed::<8>(&x, lif, 5),
-                    };
+                    let a = by_hidden_size!(hidden, H => fixed.run_fixed::<H>(&x, lif, 5),
+                        _ => unreachable!());
                     let b = general.run_general(&x, lif, 5);
                     assert_eq!(a, b);
                     assert_eq!(fixed.potentials(), general.potentials());
@@ -797,7 +799,7 @@ mod tests {
     fn kernels_match_step_by_step_reference() {
         let mut rng = rng_from_seed(0xbeef);
         let mut checked = 0;
-        for hidden in 1..=12 {
+        for hidden in (1..=12).chain([15, 16, 17, 20]) {
             for n_in in [0, 1, 2, 3, 6] {
                 for (round, steps) in [5, 5, 1, 7, 5, 13].into_iter().enumerate() {
                     // Some rounds move the threshold (to 0, 0.7 and -0.2).
@@ -835,7 +837,7 @@ mod tests {
                 }
             }
         }
-        assert_eq!(checked, 12 * 5 * 6 * 12);
+        assert_eq!(checked, 16 * 5 * 6 * 12);
     }
 
     #[test]

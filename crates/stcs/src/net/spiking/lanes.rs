@@ -24,7 +24,7 @@ use crate::net::{Activation, NetParams, Network};
 pub(super) const LANES: usize = 4;
 
 /// Largest hidden layer the lane kernels handle.
-pub(super) const MAX_HIDDEN: usize = 8;
+pub(super) const MAX_HIDDEN: usize = super::MAX_FIXED;
 
 /// Most inputs the lane kernels handle.
 pub(super) const MAX_INPUTS: usize = 8;
@@ -100,16 +100,7 @@ fn run_h<const Z: bool>(
     lif: Lif,
     steps: usize,
 ) -> [[u64; OUTPUTS]; LANES] {
-    match h {
-        1 => run::<1, Z>(nets, input, lif, steps),
-        2 => run::<2, Z>(nets, input, lif, steps),
-        3 => run::<3, Z>(nets, input, lif, steps),
-        4 => run::<4, Z>(nets, input, lif, steps),
-        5 => run::<5, Z>(nets, input, lif, steps),
-        6 => run::<6, Z>(nets, input, lif, steps),
-        7 => run::<7, Z>(nets, input, lif, steps),
-        _ => run::<8, Z>(nets, input, lif, steps),
-    }
+    by_hidden_size!(h, H => run::<H, Z>(nets, input, lif, steps), _ => unreachable!("{h} hidden"))
 }
 
 /// One network on its own.
@@ -288,7 +279,7 @@ mod tests {
                 let mut nets: Vec<Spiking> = (0..61)
                     .map(|k| {
                         let init = InitSpec {
-                            hidden: [1, 2, 3, 2, 1, 3, 4, 9, 5, 6, 7, 8, 3][k % 13],
+                            hidden: [1, 2, 3, 2, 1, 3, 4, 9, 5, 6, 7, 8, 3, 12, 16, 17][k % 16],
                             connection_prob: [1.0, 0.8, 0.5, 0.3][k % 4],
                         };
                         let mut n = Spiking::random(n_in, &init, &p, &mut rng);

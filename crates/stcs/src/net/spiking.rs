@@ -410,7 +410,7 @@ impl Network for Spiking {
         activation(counts, params)
     }
 
-    /// Networks with the same hidden layer size (up to 8 neurons) are
+    /// Networks with the same hidden layer size (up to 16 neurons) are
     /// evaluated four at a time by one kernel whose lanes are the networks
     /// (`net/spiking/lanes.rs`); the results are those of `activate`.
     fn activate_all<T>(
@@ -792,7 +792,7 @@ mod tests {
         m.iter().map(|x| x.to_bits()).collect()
     }
 
-    /// `activate` (the fixed-size kernels for 1 to 8 hidden neurons, the
+    /// `activate` (the fixed-size kernels for 1 to 16 hidden neurons, the
     /// general path above) agrees bit for bit with [`Reference`] on random
     /// (and mutated) networks over consecutive activations, state carried.
     #[test]

@@ -332,8 +332,8 @@ impl Spiking {
                 }
             }
             for (j, (i, s)) in current.iter_mut().zip(&mut *s_cur).enumerate() {
-                for (&w, s) in p.w_rec[j * h..(j + 1) * h].iter().zip(&*p.s_prev) {
-                    *i += gate(w, s.to_bits());
+                for (&w, prev) in p.w_rec[j * h..(j + 1) * h].iter().zip(&*p.s_prev) {
+                    *i += gate(w, prev.to_bits());
                 }
                 *s = f64::from_bits(lif.step(&mut p.m_hidden[j], *i));
                 *i = 0.0;

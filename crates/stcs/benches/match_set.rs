@@ -20,7 +20,7 @@ fn match_set(c: &mut Criterion) {
         let mut k = 0;
         group.bench_function(BenchmarkId::from_parameter(name), |b| {
             b.iter(|| {
-                k = (k + 1) % states.len();
+                k = (k + 1) % support::INPUTS;
                 black_box(tcs.match_count(black_box(&states[k])))
             })
         });

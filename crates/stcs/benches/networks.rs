@@ -14,7 +14,7 @@ fn bench_kind<N: Network>(c: &mut Criterion, name: &str, n_in: usize, init: &Ini
     let mut k = 0;
     c.bench_function(name, |b| {
         b.iter(|| {
-            k = (k + 1) % inputs.len();
+            k = (k + 1) % support::INPUTS;
             black_box(net.activate(black_box(&inputs[k]), &params))
         })
     });

@@ -48,7 +48,7 @@ fn time_kind<N: Network>(kind: &str, rounds: usize) -> Result<()> {
     for (shape, n_in, init) in support::net_cases() {
         let (mut net, inputs) = support::net_and_inputs::<N>(n_in, &init);
         let ns = best(rounds, 2_000_000, |k| {
-            black_box(net.activate(black_box(&inputs[k % inputs.len()]), &params));
+            black_box(net.activate(black_box(&inputs[k % support::INPUTS]), &params));
         })?;
         println!("activate  {kind:<8} {shape:<12} {ns:>10.1} ns");
     }
@@ -69,7 +69,7 @@ fn main() -> Result<()> {
     for (n, reps) in [(1000, 4000), (20000, 150)] {
         let mut tcs = support::match_engine(n);
         let ns = best(rounds, reps, |k| {
-            black_box(tcs.match_count(black_box(&states[k % states.len()])));
+            black_box(tcs.match_count(black_box(&states[k % support::INPUTS])));
         })?;
         println!(
             "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s)",

@@ -259,6 +259,29 @@ pub trait Network: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 
         }
     }
 
+    /// [`activate_all`](Self::activate_all) for the items of `items` at the
+    /// indices `set` (each in bounds; an index given twice is activated
+    /// twice). This is the drop-decision cycle's inner loop: every member
+    /// of \[A\] processes each new state. The default evaluates them one at
+    /// a time, in the order of `set`.
+    ///
+    /// # Panics
+    /// If an index is out of bounds.
+    fn activate_set<T>(
+        items: &mut [T],
+        set: &[usize],
+        input: &[f64],
+        params: &NetParams,
+        net: impl Fn(&mut T) -> &mut Self,
+        mut done: impl FnMut(&mut T, Activation),
+    ) {
+        for &i in set {
+            let item = &mut items[i];
+            let a = net(item).activate(input, params);
+            done(item, a);
+        }
+    }
+
     /// Self-adapt the rates, then mutate in the paper's order: weights (`mu`),
     /// one neuron add/remove event (`psi`, `omega`), connection toggles (`tau`).
     fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R);

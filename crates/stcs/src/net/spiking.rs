@@ -420,7 +420,19 @@ impl Network for Spiking {
         net: impl Fn(&mut T) -> &mut Self,
         done: impl FnMut(&mut T, Activation),
     ) {
-        lanes::activate_all(items, input, params, net, done);
+        lanes::activate_some(items, 0..items.len(), input, params, net, done);
+    }
+
+    /// As [`activate_all`](Self::activate_all), four at a time.
+    fn activate_set<T>(
+        items: &mut [T],
+        set: &[usize],
+        input: &[f64],
+        params: &NetParams,
+        net: impl Fn(&mut T) -> &mut Self,
+        done: impl FnMut(&mut T, Activation),
+    ) {
+        lanes::activate_some(items, set.iter().copied(), input, params, net, done);
     }
 
     genome_network_methods!(GenomeKind::Spiking);

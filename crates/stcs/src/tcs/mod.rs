@@ -559,12 +559,14 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     fn evaluate(&mut self, set: &[usize], s: &[f64]) {
         let netp = self.params.net;
         let env = &self.env;
-        let cls = self.pop.classifiers_mut();
-        for &i in set {
-            let c = &mut cls[i];
-            let a = c.net.activate(s, &netp);
-            c.act = if a.matches() { env.decode(a) } else { None };
-        }
+        N::activate_set(
+            self.pop.classifiers_mut(),
+            set,
+            s,
+            &netp,
+            |c| &mut c.net,
+            |c, a| c.act = if a.matches() { env.decode(a) } else { None },
+        );
     }
 
     /// Create classifiers for every action missing from \[M\]. An action no

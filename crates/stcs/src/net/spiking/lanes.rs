@@ -35,11 +35,14 @@ type Lane = [f64; LANES];
 /// One spike mask per lane (all ones = spiked).
 type Mask = [u64; LANES];
 
-/// See [`Network::activate_all`]: items are queued by the hidden layer size
-/// of their network, and each full queue of [`LANES`] runs as one batch.
-/// What is left at the end runs one network at a time.
-pub(super) fn activate_all<T>(
+/// See [`Network::activate_all`] and [`Network::activate_set`]: the items
+/// `which` picks out of `items` are queued by the hidden layer size of
+/// their network, and each full queue of [`LANES`] runs as one batch. What
+/// is left at the end runs one network at a time. An index that `which`
+/// repeats is activated once per occurrence, as by `activate`.
+pub(super) fn activate_some<T>(
     items: &mut [T],
+    which: impl Iterator<Item = usize>,
     input: &[f64],
     params: &NetParams,
     net: impl Fn(&mut T) -> &mut Spiking,
@@ -51,28 +54,34 @@ pub(super) fn activate_all<T>(
         || negative_zero(params.lif_threshold)
         || negative_zero(params.lif_c)
     {
-        items.iter_mut().for_each(|item| one(item, &mut done));
+        which.for_each(|i| one(&mut items[i], &mut done));
         return;
     }
     let lif = Lif::new(params);
     let zero_c = lif.c.to_bits() == 0;
     let steps = params.network_steps;
-    let mut queues: [[Option<&mut T>; LANES]; MAX_HIDDEN] = Default::default();
+    let mut queues = [[0usize; LANES]; MAX_HIDDEN];
     let mut lens = [0usize; MAX_HIDDEN];
-    for item in items.iter_mut() {
-        let h = net(item).h;
+    for i in which {
+        let h = net(&mut items[i]).h;
         if h == 0 || h > MAX_HIDDEN {
-            one(item, &mut done);
+            one(&mut items[i], &mut done);
             continue;
         }
         let q = h - 1;
-        queues[q][lens[q]] = Some(item);
+        queues[q][lens[q]] = i;
         lens[q] += 1;
         if lens[q] < LANES {
             continue;
         }
         lens[q] = 0;
-        let mut batch = std::mem::take(&mut queues[q]).map(|item| item.expect("a full queue"));
+        let Ok(mut batch) = items.get_disjoint_mut(queues[q]) else {
+            // A repeated index: one at a time, in order.
+            queues[q]
+                .iter()
+                .for_each(|&i| one(&mut items[i], &mut done));
+            continue;
+        };
         let nets = batch.each_mut().map(|item| net(item));
         let counts = if zero_c {
             run_h::<true>(h, nets, input, lif, steps)
@@ -83,12 +92,10 @@ pub(super) fn activate_all<T>(
             done(item, activation(c, params));
         }
     }
-    for (queue, len) in queues.iter_mut().zip(lens) {
-        queue
-            .iter_mut()
-            .take(len)
-            .flatten()
-            .for_each(|item| one(item, &mut done));
+    for (queue, len) in queues.iter().zip(lens) {
+        queue[..len]
+            .iter()
+            .for_each(|&i| one(&mut items[i], &mut done));
     }
 }
 
@@ -310,6 +317,50 @@ mod tests {
                         assert_eq!(state_bits(n), state_bits(a), "net {k} state");
                     }
                 }
+            }
+        }
+    }
+
+    /// `activate_set` on a subset of a population (given out of order, one
+    /// index twice) changes exactly the picked networks, as `activate` does,
+    /// once per occurrence.
+    #[test]
+    fn a_set_matches_one_at_a_time() {
+        let mut rng = rng_from_seed(0x5e7);
+        let p = NetParams::default();
+        let mut nets: Vec<Spiking> = (0..40)
+            .map(|k| {
+                let init = InitSpec {
+                    hidden: [1, 2, 3, 1, 17][k % 5],
+                    connection_prob: 0.8,
+                };
+                Spiking::random(2, &init, &p, &mut rng)
+            })
+            .collect();
+        let mut alone = nets.clone();
+        let set = [
+            31, 2, 7, 12, 17, 22, 27, 3, 8, 13, 18, 23, 28, 33, 38, 5, 0, 25, 5,
+        ];
+        for call in 0..6 {
+            let x = test_input(&mut rng, 2, call % 3 == 2);
+            let mut got: Vec<Vec<Activation>> = vec![Vec::new(); nets.len()];
+            let mut tagged: Vec<(usize, &mut Spiking)> = nets.iter_mut().enumerate().collect();
+            Spiking::activate_set(
+                &mut tagged,
+                &set,
+                &x,
+                &p,
+                |t| &mut *t.1,
+                |t, a| got[t.0].push(a),
+            );
+            for (k, (n, a)) in nets.iter().zip(&mut alone).enumerate() {
+                let want: Vec<Activation> = set
+                    .iter()
+                    .filter(|&&i| i == k)
+                    .map(|_| a.activate(&x, &p))
+                    .collect();
+                assert_eq!(got[k], want, "net {k}");
+                assert_eq!(state_bits(n), state_bits(a), "net {k} state");
             }
         }
     }

@@ -1,0 +1,57 @@
+#!/usr/bin/env python3
+"""Experience and prediction error of a run's final populations.
+
+Usage: population_stats.py RUN_DIR [RUN_DIR ...]
+
+For every repeat-K/population.json under each run directory, prints the
+numerosity-weighted mean prediction error of all micro-classifiers, and
+of those with experience <= 20, > 20 and > 100; the share of the
+population in each experience band; and the mean error of classifiers
+with experience > 100 by hidden layer size (8 stands for 8 or more).
+"""
+
+import json
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+
+def weighted(cls):
+    n = sum(c["numerosity"] for c in cls)
+    if n == 0:
+        return 0, float("nan")
+    return n, sum(c["error"] * c["numerosity"] for c in cls) / n
+
+
+def report(path):
+    cls = json.loads(path.read_text())["cls"]
+    total, err = weighted(cls)
+    bands = [
+        ("exp<=20", [c for c in cls if c["experience"] <= 20]),
+        ("exp>20", [c for c in cls if c["experience"] > 20]),
+        ("exp>100", [c for c in cls if c["experience"] > 100]),
+    ]
+    parts = [f"all: n={total} err={err:.1f}"]
+    for name, sel in bands:
+        n, e = weighted(sel)
+        parts.append(f"{name}: {100 * n / total:.1f}% err={e:.1f}")
+    by_h = defaultdict(list)
+    for c in bands[2][1]:
+        by_h[min(len(c["net"]["neurons"]), 8)].append(c)
+    hs = " ".join(f"h{h}:{weighted(v)[1]:.0f}" for h, v in sorted(by_h.items()))
+    print(f"{path.parent}: " + " | ".join(parts) + (f" | exp>100 by hidden: {hs}" if hs else ""))
+
+
+def main():
+    if len(sys.argv) < 2:
+        sys.exit(__doc__.strip().splitlines()[2])
+    for run in sys.argv[1:]:
+        files = sorted(Path(run).glob("repeat-*/population.json"))
+        if not files:
+            sys.exit(f"{run}: no repeat-*/population.json")
+        for f in files:
+            report(f)
+
+
+if __name__ == "__main__":
+    main()

@@ -195,6 +195,11 @@ pub struct NetParams {
     pub rate_max: f64,
     /// Probability that each site of a newly added hidden neuron is connected (paper: 0.5).
     pub new_neuron_connection_prob: f64,
+    /// Spiking: membrane state persists between activations until
+    /// [`Network::reset`] (paper: yes, `true`). `false` resets the network
+    /// before every activation, so that its outputs depend on the current
+    /// input alone: an ablation for experiments, not the paper's model.
+    pub persist_state: bool,
 }
 
 impl Default for NetParams {
@@ -211,6 +216,7 @@ impl Default for NetParams {
             rate_min: 1e-4,
             rate_max: 1.0,
             new_neuron_connection_prob: 0.5,
+            persist_state: true,
         }
     }
 }

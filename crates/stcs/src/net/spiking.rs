@@ -403,6 +403,9 @@ impl Network for Spiking {
     /// If `input.len() != self.n_inputs()`.
     fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation {
         assert_eq!(input.len(), self.n_in, "input length");
+        if !params.persist_state {
+            self.reset();
+        }
         let lif = Lif::new(params);
         let steps = params.network_steps;
         let counts = by_hidden_size!(self.h, H => self.run_fixed::<H>(input, lif, steps),
@@ -645,6 +648,42 @@ mod tests {
         let zero = chain(Some(0.2), [Some(0.5); 3]);
         assert_eq!(net.potentials(), zero.potentials());
         assert_eq!(net.prev_masks(), zero.prev_masks());
+    }
+
+    /// `persist_state = false`: every activation starts from the reset
+    /// state, alone or four at a time.
+    #[test]
+    fn without_persistent_state_each_activation_starts_fresh() {
+        let p = NetParams {
+            persist_state: false,
+            ..NetParams::default()
+        };
+        let mut rng = rng_from_seed(5);
+        let init = InitSpec {
+            hidden: 3,
+            connection_prob: 1.0,
+        };
+        let mut nets: Vec<Spiking> = (0..8)
+            .map(|_| Spiking::random(2, &init, &p, &mut rng))
+            .collect();
+        for x in [[0.3, 0.9], [0.7, 0.1], [0.3, 0.9]] {
+            let mut got = vec![None; nets.len()];
+            let mut tagged: Vec<(usize, &mut Spiking)> = nets.iter_mut().enumerate().collect();
+            Spiking::activate_all(
+                &mut tagged,
+                &x,
+                &p,
+                |t| &mut *t.1,
+                |t, a| got[t.0] = Some(a),
+            );
+            for (n, a) in nets.iter().zip(got) {
+                let mut fresh = n.clone();
+                fresh.reset();
+                let want = fresh.activate(&x, &NetParams::default());
+                assert_eq!(a, Some(want));
+                assert_eq!(n.potentials(), fresh.potentials());
+            }
+        }
     }
 
     #[test]

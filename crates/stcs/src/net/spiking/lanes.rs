@@ -14,8 +14,9 @@
 //! as the scalar `Lif::step`; so each network's outputs and new state are
 //! bit for bit those of [`Network::activate`]. The networks left in a queue
 //! that never filled, those with more than [`MAX_HIDDEN`] hidden neurons,
-//! tasks with more than [`MAX_INPUTS`] inputs, and a threshold or reset
-//! value of `-0.0` take `activate` itself.
+//! tasks with more than [`MAX_INPUTS`] inputs, a threshold or reset
+//! value of `-0.0`, and networks without persistent state take `activate`
+//! itself.
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, NetParams, Network};
@@ -51,6 +52,7 @@ pub(super) fn activate_some<T>(
     let one = |item: &mut T, done: &mut _| single(item, input, params, &net, done);
     let negative_zero = |x: f64| x.to_bits() == (-0.0f64).to_bits();
     if input.len() > MAX_INPUTS
+        || !params.persist_state
         || negative_zero(params.lif_threshold)
         || negative_zero(params.lif_c)
     {

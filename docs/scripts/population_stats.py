@@ -1,9 +1,10 @@
 #!/usr/bin/env python3
 """Experience and prediction error of a run's final populations.
 
-Usage: population_stats.py RUN_DIR [RUN_DIR ...]
+Usage: population_stats.py RUN_DIR|FILE [...]
 
-For every repeat-K/population.json under each run directory, prints the
+For every repeat-K/population.json under each run directory (or for each
+population.json, snapshot-T.json or checkpoint.json file named), prints the
 numerosity-weighted mean prediction error of all micro-classifiers, and
 of those with experience <= 20, > 20 and > 100; the share of the
 population in each experience band; and the mean error of classifiers
@@ -23,8 +24,15 @@ def weighted(cls):
     return n, sum(c["error"] * c["numerosity"] for c in cls) / n
 
 
+def classifiers(path):
+    data = json.loads(path.read_text())
+    if "cls" in data:
+        return data["cls"]
+    return data["engine"]["population"]["cls"]  # a snapshot or checkpoint
+
+
 def report(path):
-    cls = json.loads(path.read_text())["cls"]
+    cls = classifiers(path)
     total, err = weighted(cls)
     bands = [
         ("exp<=20", [c for c in cls if c["experience"] <= 20]),
@@ -39,13 +47,16 @@ def report(path):
     for c in bands[2][1]:
         by_h[min(len(c["net"]["neurons"]), 8)].append(c)
     hs = " ".join(f"h{h}:{weighted(v)[1]:.0f}" for h, v in sorted(by_h.items()))
-    print(f"{path.parent}: " + " | ".join(parts) + (f" | exp>100 by hidden: {hs}" if hs else ""))
+    print(f"{path.parent}/{path.name}: " + " | ".join(parts) + (f" | exp>100 by hidden: {hs}" if hs else ""))
 
 
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__.strip().splitlines()[2])
     for run in sys.argv[1:]:
+        if Path(run).is_file():
+            report(Path(run))
+            continue
         files = sorted(Path(run).glob("repeat-*/population.json"))
         if not files:
             sys.exit(f"{run}: no repeat-*/population.json")

@@ -9,6 +9,9 @@ numerosity-weighted mean prediction error of all micro-classifiers, and
 of those with experience <= 20, > 20 and > 100; the share of the
 population in each experience band; and the mean error of classifiers
 with experience > 100 by hidden layer size (8 stands for 8 or more).
+A second line gives, by hidden layer size (10 stands for 10 or more), the
+share of the population, the mean action-set size estimate and the mean
+experience.
 """
 
 import json
@@ -48,6 +51,16 @@ def report(path):
         by_h[min(len(c["net"]["neurons"]), 8)].append(c)
     hs = " ".join(f"h{h}:{weighted(v)[1]:.0f}" for h, v in sorted(by_h.items()))
     print(f"{path.parent}/{path.name}: " + " | ".join(parts) + (f" | exp>100 by hidden: {hs}" if hs else ""))
+    layers = defaultdict(list)
+    for c in cls:
+        layers[min(len(c["net"]["neurons"]), 10)].append(c)
+    cells = []
+    for h, sel in sorted(layers.items()):
+        n = sum(c["numerosity"] for c in sel)
+        size = sum(c["set_size"] * c["numerosity"] for c in sel) / n
+        exp = sum(c["experience"] * c["numerosity"] for c in sel) / n
+        cells.append(f"h{h}: {100 * n / total:.0f}% as={size:.0f} exp={exp:.1f}")
+    print("    by hidden: " + " ".join(cells))
 
 
 def main():

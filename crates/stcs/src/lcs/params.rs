@@ -66,6 +66,25 @@ pub enum Niche {
     Survivors,
 }
 
+/// How the drop-decision cycle settles a disagreement among the matching
+/// members of \[A\] (the paper: "a member picked as in action selection
+/// decides").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Decide {
+    /// One member is picked by its own fitness-weighted payoff `F p(s)`
+    /// (roulette on explore, the best on exploit); its action wins (default).
+    /// An action's chance grows with the number of members advocating it.
+    #[default]
+    Member,
+    /// An action is picked from the prediction array of the disagreeing
+    /// members, exactly as the system action is picked from \[M\]: each
+    /// action's fitness-weighted mean prediction, roulette on explore and
+    /// the best on exploit. A few members with a high prediction can then
+    /// outvote many with a low one.
+    PredictionArray,
+}
+
 /// The engine's parameters. Inert data: build it (or deserialize it), then
 /// call [`check`](Params::check) once; the engine only accepts checked values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -131,6 +150,8 @@ pub struct Params {
     /// niche the survivors competed in), using the pruned members' current
     /// errors without updating them.
     pub fitness_niche: Niche,
+    /// How a disagreement within \[A\] is settled.
+    pub decide: Decide,
     /// Whether exploit trials update predictions (never the GA). Default off:
     /// exploit trials only measure.
     pub learn_in_exploit: bool,
@@ -170,6 +191,7 @@ impl Default for Params {
             ga_clock: GaClock::MacroSteps,
             ga_niche: Niche::Survivors,
             fitness_niche: Niche::Survivors,
+            decide: Decide::Member,
             learn_in_exploit: false,
             parallel_matching: false,
             init: InitSpec::default(),

@@ -12,7 +12,7 @@
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
-use crate::lcs::{CheckedParams, GaClock, Niche, Population, RewardTime};
+use crate::lcs::{CheckedParams, Decide, GaClock, Niche, Population, RewardTime};
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
@@ -151,6 +151,8 @@ struct Scratch {
     prev_formed: Vec<usize>,
     keep: Vec<usize>,
     pa: Vec<PaEntry>,
+    /// The prediction array over \[A\] when its members disagree.
+    pa_a: Vec<PaEntry>,
 }
 
 /// The Spiking TCS engine over a network kind `N` and an environment `E`.
@@ -189,6 +191,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             s_a: vec![0.0; d],
             s_prev: vec![0.0; d],
             pa: vec![PaEntry::default(); env.n_actions()],
+            pa_a: vec![PaEntry::default(); env.n_actions()],
             ..Scratch::default()
         };
         Self {
@@ -478,7 +481,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     ///   does not match, \[A\] keeps the non-matching members and drops;
     ///   if it matches, the non-matching members leave;
     /// - the matching members disagree: a member picked as in action
-    ///   selection decides and the others leave.
+    ///   selection decides (or, with `decide = "prediction_array"`, an
+    ///   action picked from their prediction array), and the members
+    ///   advocating another action leave.
     fn decide(
         &mut self,
         explore: bool,
@@ -517,9 +522,17 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         if sc.a.iter().all(|&i| cls[i].act == a0) {
             return a0;
         }
-        let pick = self.pick_member(&sc.a, &sc.s, explore);
+        let winner = match self.params.decide {
+            Decide::Member => {
+                let pick = self.pick_member(&sc.a, &sc.s, explore);
+                self.pop.classifiers()[pick].act
+            }
+            Decide::PredictionArray => {
+                self.prediction_array(&sc.a, &sc.s, &mut sc.pa_a);
+                self.select_action(&sc.pa_a, explore)
+            }
+        };
         let cls = self.pop.classifiers();
-        let winner = cls[pick].act;
         sc.a.retain(|&i| cls[i].act == winner);
         winner
     }
@@ -637,7 +650,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         Ok((failures, created))
     }
 
-    /// The prediction array over \[M\] into `pa` (one entry per action);
+    /// The prediction array over `m` (\[M\], or \[A\] when its members
+    /// disagree; every member matches) into `pa` (one entry per action);
     /// returns the best value, if any action is advocated.
     fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [PaEntry]) -> Option<f64> {
         pa.fill(PaEntry::default());

@@ -111,6 +111,15 @@ fn engine(
     goal_after: usize,
     t_drop: usize,
 ) -> Tcs<Scripted, ScriptEnv> {
+    engine_with(scripts, goal_after, params(t_drop))
+}
+
+/// [`engine`] with the given parameters.
+fn engine_with(
+    scripts: &[(&[Bits], f64, f64)],
+    goal_after: usize,
+    params: CheckedParams,
+) -> Tcs<Scripted, ScriptEnv> {
     let mut pop = Population::new();
     for (k, (script, w0, f)) in scripts.iter().enumerate() {
         let mut c = Classifier::new(Scripted::script(k as u32, script), 2, 0.0, *f, 0.0, 1.0);
@@ -122,7 +131,7 @@ fn engine(
         rng: rng_from_seed(1),
         time: 0.0,
     };
-    Tcs::from_state(params(t_drop), ScriptEnv::new(goal_after), state)
+    Tcs::from_state(params, ScriptEnv::new(goal_after), state)
 }
 
 fn close(a: f64, b: f64) -> bool {
@@ -237,6 +246,42 @@ fn members_disagree_and_a_winner_is_picked() {
     // the loser gets no update
     assert_eq!(t.updates, vec![(vec![1], goal_target(1))]);
     assert_eq!(t.population().classifiers()[0].experience, 0);
+}
+
+/// Two members keep action 0 with a low payoff; one switches to action 1
+/// with a high payoff but little fitness. Picking a member by `F p` (exploit:
+/// the best) keeps action 0; the prediction array of [A] (exploit: the best
+/// mean prediction) switches to action 1.
+#[test]
+fn a_disagreement_settled_by_member_or_by_prediction_array() {
+    let scripts: &[(&[Bits], f64, f64)] = &[
+        (&[A0], 100.0, 1.0),
+        (&[A0], 100.0, 1.0),
+        (&[A0, A1], 500.0, 0.1),
+    ];
+    let by = |decide| {
+        let p = Params {
+            t_drop: 20,
+            learn_in_exploit: true,
+            reward_time: RewardTime::MacroSteps,
+            decide,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t = engine_with(scripts, 2, p);
+        let r = t.trial(TrialMode::Exploit, false).unwrap();
+        assert_eq!((r.macro_steps, r.agent_steps), (1, 2));
+        (t.env().actions.clone(), t.updates.clone())
+    };
+    assert_eq!(
+        by(Decide::Member),
+        (vec![0, 0], vec![(vec![0, 1], goal_target(1))])
+    );
+    assert_eq!(
+        by(Decide::PredictionArray),
+        (vec![0, 1], vec![(vec![2], goal_target(1))])
+    );
 }
 
 #[test]

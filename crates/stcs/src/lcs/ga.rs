@@ -93,12 +93,7 @@ fn specific_action<N: Network>(
     params: &crate::net::NetParams,
     decode: &impl Fn(crate::net::Activation) -> Option<usize>,
 ) -> Option<usize> {
-    let a = n.activate(p, params);
-    if a.matches() {
-        decode(a)
-    } else {
-        None
-    }
+    n.activate(p, params).advocated(decode)
 }
 
 #[cfg(test)]

@@ -110,6 +110,17 @@ impl Activation {
     pub fn matches(&self) -> bool {
         !self.dont_match
     }
+
+    /// The action these outputs advocate: `decode` of them if the
+    /// classifier matches, else `None` (`decode` gives `None` for bits that
+    /// name no action).
+    pub fn advocated(self, decode: impl FnOnce(Activation) -> Option<usize>) -> Option<usize> {
+        if self.matches() {
+            decode(self)
+        } else {
+            None
+        }
+    }
 }
 
 /// Structural statistics of a network, as the paper's figures report them.

@@ -548,7 +548,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 s,
                 &netp,
                 |c| &mut c.net,
-                |c, a| c.act = if a.matches() { env.decode(a) } else { None },
+                |c, a| c.act = a.advocated(|a| env.decode(a)),
             );
         };
         let cls = self.pop.classifiers_mut();
@@ -578,7 +578,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             s,
             &netp,
             |c| &mut c.net,
-            |c, a| c.act = if a.matches() { env.decode(a) } else { None },
+            |c, a| c.act = a.advocated(|a| env.decode(a)),
         );
     }
 

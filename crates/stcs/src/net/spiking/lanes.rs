@@ -14,9 +14,10 @@
 //! as the scalar `Lif::step`; so each network's outputs and new state are
 //! bit for bit those of [`Network::activate`]. The networks left in a queue
 //! that never filled, those with more than [`MAX_HIDDEN`] hidden neurons,
-//! tasks with more than [`MAX_INPUTS`] inputs, a threshold or reset
-//! value of `-0.0`, and networks without persistent state take `activate`
-//! itself.
+//! tasks with more than [`MAX_INPUTS`] inputs, and a threshold or reset
+//! value of `-0.0` take `activate` itself. Without persistent state
+//! (`NetParams::persist_state`) every network is reset before it is
+//! queued, as `activate` resets it.
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, NetParams, Network};
@@ -52,7 +53,6 @@ pub(super) fn activate_some<T>(
     let one = |item: &mut T, done: &mut _| single(item, input, params, &net, done);
     let negative_zero = |x: f64| x.to_bits() == (-0.0f64).to_bits();
     if input.len() > MAX_INPUTS
-        || !params.persist_state
         || negative_zero(params.lif_threshold)
         || negative_zero(params.lif_c)
     {
@@ -65,7 +65,12 @@ pub(super) fn activate_some<T>(
     let mut queues = [[0usize; LANES]; MAX_HIDDEN];
     let mut lens = [0usize; MAX_HIDDEN];
     for i in which {
-        let h = net(&mut items[i]).h;
+        let n = net(&mut items[i]);
+        if !params.persist_state {
+            // As `activate` does: every activation starts from rest.
+            n.reset();
+        }
+        let h = n.h;
         if h == 0 || h > MAX_HIDDEN {
             one(&mut items[i], &mut done);
             continue;

@@ -18,6 +18,13 @@
 //! value of `-0.0` take `activate` itself. Without persistent state
 //! (`NetParams::persist_state`) every network is reset before it is
 //! queued, as `activate` resets it.
+//!
+//! The kernel is compiled twice: for the portable x86-64 baseline (SSE2,
+//! two lanes per register) and, on x86-64, for AVX2, where one register
+//! holds all four lanes and the whole state fits in registers. The AVX2
+//! copy runs where the CPU has it ([`Isa::detect`]). Both do the same IEEE
+//! operations in the same order (Rust never fuses a multiply and an add),
+//! so their results are bit for bit the same; a unit test checks it.
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, NetParams, Network};
@@ -37,12 +44,46 @@ type Lane = [f64; LANES];
 /// One spike mask per lane (all ones = spiked).
 type Mask = [u64; LANES];
 
+/// The instruction set a batch runs with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Isa {
+    /// The target's baseline (SSE2 on x86-64).
+    Portable,
+    /// AVX2, on an x86-64 CPU that has it.
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
+}
+
+impl Isa {
+    /// The best kernel this CPU runs (the check is cached by `std`).
+    fn detect() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            return Isa::Avx2;
+        }
+        Isa::Portable
+    }
+}
+
 /// See [`Network::activate_all`] and [`Network::activate_set`]: the items
 /// `which` picks out of `items` are queued by the hidden layer size of
 /// their network, and each full queue of [`LANES`] runs as one batch. What
 /// is left at the end runs one network at a time. An index that `which`
 /// repeats is activated once per occurrence, as by `activate`.
 pub(super) fn activate_some<T>(
+    items: &mut [T],
+    which: impl Iterator<Item = usize>,
+    input: &[f64],
+    params: &NetParams,
+    net: impl Fn(&mut T) -> &mut Spiking,
+    done: impl FnMut(&mut T, Activation),
+) {
+    activate_some_with(Isa::detect(), items, which, input, params, net, done);
+}
+
+/// [`activate_some`] with the kernels compiled for `isa`.
+fn activate_some_with<T>(
+    isa: Isa,
     items: &mut [T],
     which: impl Iterator<Item = usize>,
     input: &[f64],
@@ -91,9 +132,9 @@ pub(super) fn activate_some<T>(
         };
         let nets = batch.each_mut().map(|item| net(item));
         let counts = if zero_c {
-            run_h::<true>(h, nets, input, lif, steps)
+            run_h::<true>(isa, h, nets, input, lif, steps)
         } else {
-            run_h::<false>(h, nets, input, lif, steps)
+            run_h::<false>(isa, h, nets, input, lif, steps)
         };
         for (item, c) in batch.into_iter().zip(counts) {
             done(item, activation(c, params));
@@ -106,15 +147,48 @@ pub(super) fn activate_some<T>(
     }
 }
 
-/// [`run`] for a hidden layer of `h` neurons, 1 to [`MAX_HIDDEN`].
+/// [`run`] for a hidden layer of `h` neurons, 1 to [`MAX_HIDDEN`],
+/// compiled for `isa`.
 fn run_h<const Z: bool>(
+    isa: Isa,
     h: usize,
     nets: [&mut Spiking; LANES],
     input: &[f64],
     lif: Lif,
     steps: usize,
 ) -> [[u64; OUTPUTS]; LANES] {
-    by_hidden_size!(h, H => run::<H, Z>(nets, input, lif, steps), _ => unreachable!("{h} hidden"))
+    by_hidden_size!(h, H => match isa {
+        Isa::Portable => run_portable::<H, Z>(nets, input, lif, steps),
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2
+        // (`Isa::detect`, or a test that checked the same).
+        #[allow(unsafe_code)]
+        Isa::Avx2 => unsafe { run_avx2::<H, Z>(nets, input, lif, steps) },
+    }, _ => unreachable!("{h} hidden"))
+}
+
+/// [`run`] for the target's baseline instruction set.
+#[inline(never)]
+fn run_portable<const H: usize, const Z: bool>(
+    nets: [&mut Spiking; LANES],
+    input: &[f64],
+    lif: Lif,
+    steps: usize,
+) -> [[u64; OUTPUTS]; LANES] {
+    run::<H, Z>(nets, input, lif, steps)
+}
+
+/// [`run`] compiled for AVX2: callable only where the CPU has it.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline(never)]
+fn run_avx2<const H: usize, const Z: bool>(
+    nets: [&mut Spiking; LANES],
+    input: &[f64],
+    lif: Lif,
+    steps: usize,
+) -> [[u64; OUTPUTS]; LANES] {
+    run::<H, Z>(nets, input, lif, steps)
 }
 
 /// One network on its own.
@@ -169,8 +243,10 @@ fn add_gated(acc: &mut Lane, w: &Lane, s: &Mask) {
 }
 
 /// `steps` network steps of [`LANES`] networks with `H` hidden neurons
-/// each; returns each network's output spike counts.
-#[inline(never)]
+/// each; returns each network's output spike counts. Always inlined, so
+/// that each of [`run_portable`] and [`run_avx2`] holds a copy compiled
+/// for its instruction set.
+#[inline(always)]
 fn run<const H: usize, const ZERO_C: bool>(
     mut nets: [&mut Spiking; LANES],
     input: &[f64],
@@ -322,6 +398,61 @@ mod tests {
                         let want = a.activate(&x, &p);
                         assert_eq!(got[k], Some(want), "net {k}, n_in {n_in}, round {round}");
                         assert_eq!(state_bits(n), state_bits(a), "net {k} state");
+                    }
+                }
+            }
+        }
+    }
+
+    /// The kernels compiled for each instruction set this CPU has give the
+    /// same outputs and states bit for bit (on a CPU without AVX2 there is
+    /// only the portable one, and nothing to compare).
+    #[test]
+    fn instruction_sets_agree() {
+        let isas = [Isa::Portable, Isa::detect()];
+        let mut rng = rng_from_seed(0x15a);
+        for n_in in [1, 2, 6] {
+            for (steps, c) in [(5, 0.0), (5, 0.25), (3, 0.0)] {
+                let p = NetParams {
+                    network_steps: steps,
+                    lif_c: c,
+                    ..NetParams::default()
+                };
+                let nets: Vec<Spiking> = (0..80)
+                    .map(|k| {
+                        let init = InitSpec {
+                            hidden: 1 + k % MAX_HIDDEN,
+                            connection_prob: [1.0, 0.6, 0.3][k % 3],
+                        };
+                        Spiking::random(n_in, &init, &p, &mut rng)
+                    })
+                    .collect();
+                let mut copies = [nets.clone(), nets];
+                for call in 0..6 {
+                    let x = test_input(&mut rng, n_in, call % 3 == 2);
+                    let mut outputs = [vec![None; 80], vec![None; 80]];
+                    for ((isa, nets), got) in isas.iter().zip(&mut copies).zip(&mut outputs) {
+                        let mut tagged: Vec<(usize, &mut Spiking)> =
+                            nets.iter_mut().enumerate().collect();
+                        let n = tagged.len();
+                        activate_some_with(
+                            *isa,
+                            &mut tagged,
+                            0..n,
+                            &x,
+                            &p,
+                            |t| &mut *t.1,
+                            |t, a| {
+                                got[t.0] = Some(a);
+                            },
+                        );
+                    }
+                    assert_eq!(
+                        outputs[0], outputs[1],
+                        "n_in {n_in}, steps {steps}, call {call}"
+                    );
+                    for (a, b) in copies[0].iter().zip(&copies[1]) {
+                        assert_eq!(state_bits(a), state_bits(b), "n_in {n_in}, call {call}");
                     }
                 }
             }

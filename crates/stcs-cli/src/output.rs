@@ -70,6 +70,8 @@ pub fn metrics_csv(rows: &[MetricsRow]) -> String {
             r.omega.to_string(),
             r.mean_error.to_string(),
             r.action_switches.to_string(),
+            r.covering_failures.to_string(),
+            r.empty_match_sets.to_string(),
             format!("{:.3}", r.elapsed_s),
         ];
         s.push_str(&fields.join(","));
@@ -78,39 +80,49 @@ pub fn metrics_csv(rows: &[MetricsRow]) -> String {
     s
 }
 
-/// Read a metrics CSV back: the header and the rows as named values
-/// (`None` for empty cells).
+/// Read a metrics CSV back: the rows, each cell at the index of its column
+/// in [`METRICS_COLUMNS`] (`None` for an empty cell, and for a column the file
+/// does not have: files written before a column was added still read).
 pub fn read_metrics(path: &Path) -> Result<Vec<Vec<Option<f64>>>> {
     let text =
         fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
-    let expected = METRICS_COLUMNS.join(",");
-    if !header.starts_with(&expected) {
-        bail!(
-            "{}: unexpected header (expected it to start with `{expected}`)",
-            path.display()
-        );
+    // For each column of the file, its index in METRICS_COLUMNS.
+    let slots: Vec<usize> = header
+        .split(',')
+        .map(|name| {
+            METRICS_COLUMNS
+                .iter()
+                .position(|&c| c == name)
+                .ok_or_else(|| {
+                    anyhow!(
+                        "{}: unknown column `{name}` in the header (known: {})",
+                        path.display(),
+                        METRICS_COLUMNS.join(",")
+                    )
+                })
+        })
+        .collect::<Result<_>>()?;
+    if slots.first() != Some(&0) {
+        bail!("{}: the header must start with `trial`", path.display());
     }
     lines
         .enumerate()
         .map(|(i, line)| {
-            line.split(',')
-                .take(METRICS_COLUMNS.len())
-                .map(|cell| {
-                    if cell.is_empty() {
-                        Ok(None)
-                    } else {
-                        cell.parse::<f64>().map(Some).map_err(|_| {
-                            anyhow!(
-                                "{} line {}: `{cell}` is not a number",
-                                path.display(),
-                                i + 2
-                            )
-                        })
-                    }
-                })
-                .collect()
+            let mut row = vec![None; METRICS_COLUMNS.len()];
+            for (&slot, cell) in slots.iter().zip(line.split(',')) {
+                if !cell.is_empty() {
+                    row[slot] = Some(cell.parse::<f64>().map_err(|_| {
+                        anyhow!(
+                            "{} line {}: `{cell}` is not a number",
+                            path.display(),
+                            i + 2
+                        )
+                    })?);
+                }
+            }
+            Ok(row)
         })
         .collect()
 }
@@ -155,5 +167,27 @@ mod tests {
         assert_eq!(utc_timestamp(0), "19700101T000000Z");
         assert_eq!(utc_timestamp(951_782_400), "20000229T000000Z");
         assert_eq!(utc_timestamp(1_700_000_000), "20231114T221320Z");
+    }
+
+    /// A file from before the covering columns existed reads, with those
+    /// cells empty; an unknown column is an error naming it.
+    #[test]
+    fn metrics_read_by_column_name() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("metrics.csv");
+        let old = "trial,exploit_macro_steps,exploit_agent_steps,static_macro_steps,\
+                   static_agent_steps,macroclassifiers,numerosity,hidden_neurons,\
+                   connected_hidden_neurons,connectivity,mu,tau,psi,omega,mean_error,\
+                   action_switches,elapsed_s\n50,12.5,300,,,10,20,1,1,0.5,0.1,0.1,0.1,0.1,3,4,1.25\n";
+        fs::write(&path, old).unwrap();
+        let rows = read_metrics(&path).unwrap();
+        let col = |name| METRICS_COLUMNS.iter().position(|&c| c == name).unwrap();
+        assert_eq!(rows[0][col("exploit_macro_steps")], Some(12.5));
+        assert_eq!(rows[0][col("static_macro_steps")], None);
+        assert_eq!(rows[0][col("covering_failures")], None);
+        assert_eq!(rows[0][col("elapsed_s")], Some(1.25));
+        fs::write(&path, "trial,exploit_macro_steps,bogus\n1,2,3\n").unwrap();
+        let e = read_metrics(&path).unwrap_err().to_string();
+        assert!(e.contains("unknown column `bogus`"), "{e}");
     }
 }

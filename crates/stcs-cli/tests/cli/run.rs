@@ -3,7 +3,7 @@
 use super::common::*;
 use std::path::Path;
 
-const HEADER: &str = "trial,exploit_macro_steps,exploit_agent_steps,static_macro_steps,static_agent_steps,macroclassifiers,numerosity,hidden_neurons,connected_hidden_neurons,connectivity,mu,tau,psi,omega,mean_error,action_switches,elapsed_s";
+const HEADER: &str = "trial,exploit_macro_steps,exploit_agent_steps,static_macro_steps,static_agent_steps,macroclassifiers,numerosity,hidden_neurons,connected_hidden_neurons,connectivity,mu,tau,psi,omega,mean_error,action_switches,covering_failures,empty_match_sets,elapsed_s";
 
 /// The arguments of a quiet smoke run into `out`, then `extra`.
 fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {

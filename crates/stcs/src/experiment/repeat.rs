@@ -15,6 +15,12 @@ pub struct TrialStats {
     pub agent_steps: u64,
     /// Times the action changed inside an action set (without a new match set).
     pub action_switches: u64,
+    /// Actions covering could not supply (see `TrialReport::covering_failures`).
+    #[serde(default)]
+    pub covering_failures: u64,
+    /// Match sets left empty, where a random action was taken.
+    #[serde(default)]
+    pub empty_match_sets: u64,
 }
 
 /// What the experiment loop needs from a classifier system bound to an
@@ -42,6 +48,8 @@ impl<N: Network, E: Environment> Engine for Tcs<N, E> {
             macro_steps: r.macro_steps as u64,
             agent_steps: r.agent_steps as u64,
             action_switches: r.action_switches as u64,
+            covering_failures: r.covering_failures as u64,
+            empty_match_sets: r.empty_match_sets as u64,
         })
     }
 
@@ -63,7 +71,7 @@ pub fn has_static_start<E: Environment>(env: &E) -> bool {
 }
 
 /// The metrics CSV columns, in order (the fields of [`MetricsRow`]).
-pub const METRICS_COLUMNS: [&str; 17] = [
+pub const METRICS_COLUMNS: [&str; 19] = [
     "trial",
     "exploit_macro_steps",
     "exploit_agent_steps",
@@ -80,6 +88,8 @@ pub const METRICS_COLUMNS: [&str; 17] = [
     "omega",
     "mean_error",
     "action_switches",
+    "covering_failures",
+    "empty_match_sets",
     "elapsed_s",
 ];
 
@@ -120,6 +130,14 @@ pub struct MetricsRow {
     pub mean_error: f64,
     /// Mean in-\[A\] action switches per exploit trial.
     pub action_switches: f64,
+    /// Actions covering could not supply, summed over the window's trials
+    /// (`engine.covering_attempts` random networks each).
+    #[serde(default)]
+    pub covering_failures: u64,
+    /// Match sets left empty (a random action taken), summed over the
+    /// window's trials of every kind.
+    #[serde(default)]
+    pub empty_match_sets: u64,
     /// Wall seconds since the repeat started (the only non-deterministic field).
     pub elapsed_s: f64,
 }
@@ -145,6 +163,8 @@ impl MetricsRow {
             "omega" => self.omega,
             "mean_error" => self.mean_error,
             "action_switches" => self.action_switches,
+            "covering_failures" => self.covering_failures as f64,
+            "empty_match_sets" => self.empty_match_sets as f64,
             "elapsed_s" => self.elapsed_s,
             _ => return None,
         })
@@ -187,8 +207,20 @@ struct Window {
     exploit_agent: u64,
     switches: u64,
     static_trials: u64,
+    #[serde(default)]
+    covering_failures: u64,
+    #[serde(default)]
+    empty_match_sets: u64,
     static_macro: u64,
     static_agent: u64,
+}
+
+impl Window {
+    /// Add a trial's covering failures and empty match sets.
+    fn count_covering(&mut self, s: &TrialStats) {
+        self.covering_failures += s.covering_failures;
+        self.empty_match_sets += s.empty_match_sets;
+    }
 }
 
 /// Everything of a repeat that is not the engine: with the engine's own
@@ -293,10 +325,12 @@ impl<E: Engine> Repeat<E> {
         let trial = self.progress.trial + 1;
         let explore = trial % 2 == 1;
         if explore {
-            self.engine.run_trial(TrialMode::Explore)?;
+            let s = self.engine.run_trial(TrialMode::Explore)?;
+            self.progress.window.count_covering(&s);
         } else {
             let s = self.engine.run_trial(TrialMode::Exploit)?;
             let w = &mut self.progress.window;
+            w.count_covering(&s);
             w.exploit_trials += 1;
             w.exploit_macro += s.macro_steps;
             w.exploit_agent += s.agent_steps;
@@ -317,6 +351,7 @@ impl<E: Engine> Repeat<E> {
     fn record_static(&mut self, trial: u64, st: TrialStats) {
         let w = &mut self.progress.window;
         w.static_trials += 1;
+        w.count_covering(&st);
         w.static_macro += st.macro_steps;
         w.static_agent += st.agent_steps;
         let target = self
@@ -360,6 +395,8 @@ impl<E: Engine> Repeat<E> {
             omega: p.omega,
             mean_error: p.mean_error,
             action_switches: mean(w.switches, w.exploit_trials),
+            covering_failures: w.covering_failures,
+            empty_match_sets: w.empty_match_sets,
             elapsed_s,
         };
         if self.progress.optimum_trial.is_none() && w.exploit_trials > 0 {
@@ -407,6 +444,8 @@ mod tests {
                 macro_steps: m,
                 agent_steps: 10 * m,
                 action_switches: 1,
+                covering_failures: u64::from(mode == TrialMode::Explore),
+                empty_match_sets: 2,
             })
         }
         fn has_static_start(&self) -> bool {
@@ -470,6 +509,12 @@ mod tests {
         assert_eq!(rows[1].static_macro_steps, Some(1.0));
         assert_eq!(rows[1].elapsed_s, 1.5);
         assert_eq!(r.progress().rows, rows);
+        // Covering is summed over every trial of the window: the script
+        // reports one failure per explore trial and two empty match sets
+        // per trial of any kind (2 explore, 2 exploit, 2 static).
+        assert_eq!(rows[0].covering_failures, 2);
+        assert_eq!(rows[0].empty_match_sets, 12);
+        assert_eq!(rows[0].value("empty_match_sets"), Some(12.0));
     }
 
     #[test]

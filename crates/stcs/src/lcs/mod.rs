@@ -10,5 +10,7 @@ pub mod population;
 pub(crate) mod testnet;
 
 pub use classifier::Classifier;
-pub use params::{CheckedParams, Decide, GaClock, Niche, ParamError, Params, RewardTime};
+pub use params::{
+    CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, ParamError, Params, RewardTime,
+};
 pub use population::{Population, PopulationSummary};

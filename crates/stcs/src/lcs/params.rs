@@ -85,6 +85,24 @@ pub enum Decide {
     PredictionArray,
 }
 
+/// What happens when covering gives up on every action: no random network
+/// matched the state and advocated an action within `covering_attempts`, so
+/// \[M\] stays empty.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum EmptyMatchSet {
+    /// The agent takes a random action, as for an empty \[M\] in an exploit
+    /// trial, and the trial goes on (default). Such states exist: facing
+    /// away from the light in open space, every robot input is near 0 and a
+    /// spiking network from rest can only answer (low, low). The metrics count
+    /// them (`empty_match_sets`, `covering_failures`).
+    #[default]
+    RandomAction,
+    /// The trial fails with [`TcsError::CoveringGaveUp`](crate::tcs::TcsError),
+    /// which names the bound.
+    Error,
+}
+
 /// The engine's parameters. Inert data: build it (or deserialize it), then
 /// call [`check`](Params::check) once; the engine only accepts checked values.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -152,6 +170,8 @@ pub struct Params {
     pub fitness_niche: Niche,
     /// How a disagreement within \[A\] is settled.
     pub decide: Decide,
+    /// What an explore trial does when covering leaves \[M\] empty.
+    pub empty_match_set: EmptyMatchSet,
     /// Whether exploit trials update predictions (never the GA). Default off:
     /// exploit trials only measure.
     pub learn_in_exploit: bool,
@@ -192,6 +212,7 @@ impl Default for Params {
             ga_niche: Niche::Survivors,
             fitness_niche: Niche::Survivors,
             decide: Decide::Member,
+            empty_match_set: EmptyMatchSet::RandomAction,
             learn_in_exploit: false,
             parallel_matching: false,
             init: InitSpec::default(),

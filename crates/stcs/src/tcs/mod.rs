@@ -12,7 +12,7 @@
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
-use crate::lcs::{CheckedParams, Decide, GaClock, Niche, Population, RewardTime};
+use crate::lcs::{CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, Population, RewardTime};
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
@@ -92,6 +92,19 @@ pub enum TcsError {
     /// A static trial was asked for but the environment has no static start.
     #[error("this environment has no static start for stability trials")]
     NoStaticStart,
+    /// Covering found no network for any action (with
+    /// `empty_match_set = "error"`).
+    #[error(
+        "covering gave up: no random network matched the state {state:?} and advocated an \
+         action within engine.covering_attempts = {attempts} tries per action (raise it, or \
+         set engine.empty_match_set = \"random_action\")"
+    )]
+    CoveringGaveUp {
+        /// The bound, `covering_attempts`.
+        attempts: usize,
+        /// The state, scaled to `[0, 1]`.
+        state: Vec<f64>,
+    },
 }
 
 /// Everything needed to resume an engine bit-exactly.
@@ -332,6 +345,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
             report.covering_failures += failed;
             report.covered += created;
+            if sc.m.is_empty() && self.params.empty_match_set == EmptyMatchSet::Error {
+                return Err(TcsError::CoveringGaveUp {
+                    attempts: self.params.covering_attempts,
+                    state: sc.s.clone(),
+                });
+            }
         }
         report.macro_steps += 1;
         if learn && self.params.ga_clock == GaClock::MacroSteps {
@@ -585,8 +604,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// Create classifiers for every action missing from \[M\]. An action no
     /// random network advocates within the bound stays missing (counted in the
     /// return value): in some states no network can (a spiking network is
-    /// silent for the first steps when every input is near 0). Only an \[M\]
-    /// left empty is an error. Returns (failures, classifiers created).
+    /// silent for the first steps when every input is near 0); an \[M\] left
+    /// empty is handled by the caller (`Params::empty_match_set`). Returns
+    /// (failures, classifiers created).
     ///
     /// `other` are the other live index sets (\[A\]-1 and its formed copy),
     /// kept valid when covering deletes.

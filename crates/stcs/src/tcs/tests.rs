@@ -4,7 +4,7 @@
 use super::*;
 use crate::env::{Outcome, StateError};
 use crate::lcs::testnet::Scripted;
-use crate::lcs::Params;
+use crate::lcs::{EmptyMatchSet, Params};
 use crate::net::Activation;
 
 /// A corridor: the goal is reached after `goal_after` agent steps; action =
@@ -319,6 +319,28 @@ fn covering_is_bounded_and_an_uncoverable_state_does_not_stop_the_trial() {
     assert_eq!(r.empty_match_sets, r.macro_steps);
     assert_eq!(r.covering_failures, 2 * r.macro_steps);
     assert_eq!(t.population().len(), 0);
+}
+
+#[test]
+fn an_uncoverable_state_is_an_error_when_asked() {
+    let p = Params {
+        covering_attempts: 50,
+        empty_match_set: EmptyMatchSet::Error,
+        ..Params::default()
+    }
+    .check()
+    .unwrap();
+    let mut env = ScriptEnv::new(3);
+    env.decodes = false;
+    let mut t: Tcs<Scripted, _> = Tcs::new(p, env, 9);
+    let e = t.trial(TrialMode::Explore, false).unwrap_err();
+    assert!(
+        matches!(e, TcsError::CoveringGaveUp { attempts: 50, .. }),
+        "{e:?}"
+    );
+    let msg = e.to_string();
+    assert!(msg.contains("engine.covering_attempts = 50"), "{msg}");
+    assert!(msg.contains("engine.empty_match_set"), "{msg}");
 }
 
 #[test]

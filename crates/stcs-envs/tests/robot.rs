@@ -4,7 +4,7 @@ use proptest::prelude::*;
 use stcs::env::{scale_into, Environment};
 use stcs::net::Activation;
 use stcs::rng::rng_from_seed;
-use stcs_envs::robot::{LightInput, Robot, RobotConfig};
+use stcs_envs::robot::{LightInput, Robot, RobotConfig, WallContact};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 const IR_LEFT: usize = 0;
@@ -132,6 +132,47 @@ fn narrow_bumpers_miss_a_head_on_contact() {
     place(&mut robot, 0.9, -0.6, FRAC_PI_4);
     let bumped = (0..40).any(|_| robot.step(0, &mut rng, &mut obs).forced_drop);
     assert!(bumped, "no bump at 45 degrees");
+}
+
+/// Narrow bumpers, a wall met at 10° off head-on (outside the bumpers):
+/// with `stop` the robot stays where it touched; with `slide` it keeps
+/// moving along the wall, at the wall, without bumping.
+#[test]
+fn a_grazing_contact_stops_or_slides_along_the_wall() {
+    let run = |wall_contact| {
+        let mut robot = Robot::new(RobotConfig {
+            bumper_half_width: 15.0,
+            wall_contact,
+            ..quiet().config().clone()
+        })
+        .unwrap();
+        let r = robot.robot_radius();
+        let mut rng = rng_from_seed(11);
+        let mut obs = [0.0; 6];
+        // Heading 10° left of the +x wall's normal, 2 cm from it.
+        place(&mut robot, 1.0 - r - 0.02, -0.5, 10f64.to_radians());
+        for _ in 0..60 {
+            assert!(!robot.step(0, &mut rng, &mut obs).forced_drop);
+        }
+        assert_eq!(robot.bumps(), 0);
+        // At the wall: within one 16 ms substep (1.2 mm) of it.
+        let p = robot.pose();
+        assert!(
+            p.x <= 1.0 - r + 1e-9 && p.x > 1.0 - r - 0.0013,
+            "x = {}",
+            p.x
+        );
+        p.y
+    };
+    let stopped = run(WallContact::Stop);
+    let slid = run(WallContact::Slide);
+    // To the wall the robot covers 2 cm / cos 10° in y: 0.35 cm.
+    assert!((stopped - (-0.5 + 0.02 * 10f64.to_radians().tan())).abs() < 0.005);
+    // Sliding, each further step moves it 4.8 mm * sin 10° = 0.83 mm along.
+    assert!(
+        slid > stopped + 0.02,
+        "slid to {slid}, stopped at {stopped}"
+    );
 }
 
 #[test]

@@ -97,6 +97,28 @@ pub struct RobotConfig {
     /// `dark_high` (the Webots reading scaled without a flip); see
     /// [`LightInput`].
     pub light_input: LightInput,
+    /// What a contact that does not bump does to the motion: `stop`
+    /// (default) or `slide` (Webots' kinematic mode); see [`WallContact`].
+    pub wall_contact: WallContact,
+}
+
+/// What a substep that would overlap a wall or the box, without pressing a
+/// bumper, does to the robot's motion.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallContact {
+    /// The translation of that substep and of the rest of the agent step is
+    /// cancelled; the round body only pivots (default).
+    #[default]
+    Stop,
+    /// The disc is pushed back out along the contact normal by the overlap
+    /// depth, so the part of the motion along the obstacle remains: the
+    /// robot slides along a wall it meets at an angle and is held by one it
+    /// meets head-on. This is Webots' kinematic mode
+    /// (`WbSimulationCluster::collideKinematicRobots` adds `normal * depth`
+    /// per contact). Where the pushed-out disc still overlaps (a corner)
+    /// after a few pushes, the substep's translation is cancelled.
+    Slide,
 }
 
 impl Default for RobotConfig {
@@ -115,6 +137,7 @@ impl Default for RobotConfig {
             goal_min_sum: 1.6,
             goal_reward: 1000.0,
             light_input: LightInput::BrightHigh,
+            wall_contact: WallContact::Stop,
         }
     }
 }
@@ -418,8 +441,12 @@ impl Robot {
                             - self.pose.heading,
                     );
                     bumped = self.bumper_hit(bearing);
-                    blocked = true;
-                    self.pose.heading = next.heading;
+                    if bumped || c.wall_contact == WallContact::Stop {
+                        blocked = true;
+                        self.pose.heading = next.heading;
+                    } else {
+                        self.pose = self.slide(next, contact);
+                    }
                 }
             }
         }
@@ -446,6 +473,29 @@ impl Robot {
         } else {
             (bearing.abs() - FRAC_PI_4).abs() <= w.to_radians()
         }
+    }
+
+    /// `next`, pushed out of the obstacles along each contact's normal
+    /// ([`WallContact::Slide`]); the current position with `next`'s heading
+    /// if a few pushes do not clear it.
+    fn slide(&self, mut next: Pose, mut contact: world::Contact) -> Pose {
+        const PUSHES: usize = 3;
+        for _ in 0..PUSHES {
+            let (nx, ny) = (next.x - contact.x, next.y - contact.y);
+            let len = nx.hypot(ny);
+            if len == 0.0 {
+                break;
+            }
+            // Out to touching distance, plus the gap a reversal keeps.
+            let push = contact.depth + REVERSE_GAP;
+            next.x += push * nx / len;
+            next.y += push * ny / len;
+            match self.world.overlap(next.x, next.y, BODY_RADIUS) {
+                None => return next,
+                Some(c) => contact = c,
+            }
+        }
+        Pose::new(self.pose.x, self.pose.y, next.heading)
     }
 
     /// Move straight back by the reverse distance, stopping short of obstacles.

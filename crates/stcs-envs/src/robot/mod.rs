@@ -14,7 +14,9 @@
 //! its translation cancelled, and so do the remaining substeps of that step:
 //! pressed against the obstacle, the round body only pivots (its heading
 //! still follows the wheels), so a robot can turn away from a wall or out of
-//! a corner.
+//! a corner. With [`RobotConfig::wall_contact`] `= slide`, a contact that does
+//! not bump instead pushes the disc back out along the contact normal, so the
+//! robot slides along the obstacle ([`WallContact`]).
 //!
 //! **Bumpers**: if the first blocked substep's contact point lies on a bumper
 //! (centred at ±45°, each covering ±[`RobotConfig::bumper_half_width`],

@@ -8,13 +8,15 @@ use crate::lcs::{EmptyMatchSet, Params};
 use crate::net::Activation;
 
 /// A corridor: the goal is reached after `goal_after` agent steps; action =
-/// first output bit (0 or 1). Records the actions it was given.
+/// first output bit (0 or 1). Records the actions it was given. At agent
+/// step `force_at` it forces a drop (as the robot's bumpers do).
 #[derive(Clone, Debug)]
 struct ScriptEnv {
     goal_after: usize,
     t: usize,
     actions: Vec<usize>,
     decodes: bool,
+    force_at: Option<usize>,
 }
 
 const BOUNDS: [(f64, f64); 2] = [(0.0, 100.0), (0.0, 1.0)];
@@ -26,6 +28,7 @@ impl ScriptEnv {
             t: 0,
             actions: Vec::new(),
             decodes: true,
+            force_at: None,
         }
     }
 }
@@ -59,7 +62,7 @@ impl Environment for ScriptEnv {
         Outcome {
             reward: if done { 1000.0 } else { 0.0 },
             done,
-            forced_drop: false,
+            forced_drop: self.force_at == Some(self.t),
         }
     }
     fn decode(&self, a: Activation) -> Option<usize> {
@@ -246,6 +249,28 @@ fn members_disagree_and_a_winner_is_picked() {
     // the loser gets no update
     assert_eq!(t.updates, vec![(vec![1], goal_target(1))]);
     assert_eq!(t.population().classifiers()[0].experience, 0);
+}
+
+#[test]
+fn a_forced_drop_ends_the_macro_step_before_the_members_see_the_state() {
+    // Both advocate 0 at [M]. At agent step 2 the environment forces a drop:
+    // [A] is dropped without processing that state (classifier 1 would
+    // switch to action 1 there), a new [M] is formed on it, and [A]-1 gets
+    // the delayed target over its 2 agent steps.
+    let mut t = engine(&[(&[A0], 100.0, 0.5), (&[A0, A0, A1], 50.0, 0.5)], 4, 20);
+    t.env.force_at = Some(2);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!(r.drops.forced, 1);
+    assert_eq!(r.drops.no_match + r.drops.t_drop + r.drops.partial_match, 0);
+    assert_eq!((r.macro_steps, r.agent_steps, r.reached_goal), (2, 4, true));
+    assert_eq!(r.action_switches, 0);
+    assert_eq!(t.env().actions, vec![0, 0, 0, 0]);
+    // [A]-1 is both; the new [M] holds classifier 0 (action 0, prediction
+    // 100) and 1 (now action 1, 50), so maxP = 100 and the new [A] is {0}.
+    assert_eq!(t.updates[0].0, vec![0, 1]);
+    assert!(close(t.updates[0].1, delayed_target(2, 100.0)));
+    assert_eq!(t.updates[1].0, vec![0]);
+    assert!(close(t.updates[1].1, goal_target(2)));
 }
 
 /// Two members keep action 0 with a low payoff; one switches to action 1

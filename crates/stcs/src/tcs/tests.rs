@@ -4,7 +4,7 @@
 use super::*;
 use crate::env::{Outcome, StateError};
 use crate::lcs::testnet::Scripted;
-use crate::lcs::{EmptyMatchSet, Params};
+use crate::lcs::Params;
 use crate::net::Activation;
 
 /// A corridor: the goal is reached after `goal_after` agent steps; action =
@@ -326,17 +326,24 @@ fn covering_gives_every_action_an_advocate() {
     }
 }
 
-#[test]
-fn covering_is_bounded_and_an_uncoverable_state_does_not_stop_the_trial() {
+/// An engine with 50 covering attempts per action, on a corridor where no
+/// network ever advocates an action.
+fn uncoverable(empty_match_set: EmptyMatchSet) -> Tcs<Scripted, ScriptEnv> {
     let p = Params {
         covering_attempts: 50,
+        empty_match_set,
         ..Params::default()
     }
     .check()
     .unwrap();
     let mut env = ScriptEnv::new(3);
     env.decodes = false;
-    let mut t: Tcs<Scripted, _> = Tcs::new(p, env, 9);
+    Tcs::new(p, env, 9)
+}
+
+#[test]
+fn covering_is_bounded_and_an_uncoverable_state_does_not_stop_the_trial() {
+    let mut t = uncoverable(EmptyMatchSet::RandomAction);
     // no network can ever advocate an action: every [M] stays empty, each
     // covering attempt is bounded, the agent acts at random and the trial ends
     let r = t.trial(TrialMode::Explore, false).unwrap();
@@ -348,16 +355,7 @@ fn covering_is_bounded_and_an_uncoverable_state_does_not_stop_the_trial() {
 
 #[test]
 fn an_uncoverable_state_is_an_error_when_asked() {
-    let p = Params {
-        covering_attempts: 50,
-        empty_match_set: EmptyMatchSet::Error,
-        ..Params::default()
-    }
-    .check()
-    .unwrap();
-    let mut env = ScriptEnv::new(3);
-    env.decodes = false;
-    let mut t: Tcs<Scripted, _> = Tcs::new(p, env, 9);
+    let mut t = uncoverable(EmptyMatchSet::Error);
     let e = t.trial(TrialMode::Explore, false).unwrap_err();
     assert!(
         matches!(e, TcsError::CoveringGaveUp { attempts: 50, .. }),

@@ -10,22 +10,23 @@
 //! **Step** (64 ms, [`RobotConfig::substeps`] kinematic substeps): the
 //! action's wheel speeds (forward `(10, 10)`, left `(5, 10)`, right
 //! `(10, 5)` rad/s) are each multiplied by `1 + U(−slip, slip)` once per
-//! step; a substep that would make the disc overlap a wall or the box has
-//! its translation cancelled, and so do the remaining substeps of that step:
-//! pressed against the obstacle, the round body only pivots (its heading
-//! still follows the wheels), so a robot can turn away from a wall or out of
-//! a corner. With [`RobotConfig::wall_contact`] `= slide`, a contact that does
-//! not bump instead pushes the disc back out along the contact normal, so the
-//! robot slides along the obstacle ([`WallContact`]).
+//! step. A substep that would make the disc overlap a wall or the box
+//! without pressing a bumper pushes the disc back out along the contact
+//! normal, so the robot slides along the obstacle, as in Webots' kinematic
+//! mode; with [`RobotConfig::wall_contact`] `= stop` its translation is
+//! cancelled instead, and so are the remaining substeps of that step, and
+//! the round body only pivots ([`WallContact`]).
 //!
 //! **Bumpers**: if the first blocked substep's contact point lies on a bumper
 //! (centred at ±45°, each covering ±[`RobotConfig::bumper_half_width`],
-//! by default 45°, so together the front half), the robot bumps:
-//! it reverses [`RobotConfig::reverse_distance`] straight back (clipped at
-//! obstacles) *within the same agent step* (the reversal costs no agent
-//! steps), the bump counter rises, and the step returns
-//! `Outcome { forced_drop: true, .. }` so the engine drops `\[A\]` and forms a
-//! new `\[M\]`. A contact behind only blocks motion.
+//! by default 45°, so together the front half), the robot bumps: its
+//! translation is cancelled, it reverses [`RobotConfig::reverse_distance`]
+//! straight back (clipped at obstacles) *within the same agent step* (the
+//! reversal costs no agent steps), the bump counter rises, and the step
+//! returns `Outcome { forced_drop: true, .. }` so the engine drops `\[A\]` and
+//! forms a new `\[M\]`. A contact outside the bumpers only blocks or deflects
+//! motion. With the default bumpers every contact made driving forward
+//! bumps, so the two contact models then give identical runs.
 //!
 //! **Observation** (six values, all "near / bright = high"): IR of sensors
 //! 0, 2, 5 as `value/1023` and light of sensors 0, 2, 5 as `(500 − LS)/490`
@@ -99,8 +100,8 @@ pub struct RobotConfig {
     /// `dark_high` (the Webots reading scaled without a flip); see
     /// [`LightInput`].
     pub light_input: LightInput,
-    /// What a contact that does not bump does to the motion: `stop`
-    /// (default) or `slide` (Webots' kinematic mode); see [`WallContact`].
+    /// What a contact that does not bump does to the motion: `slide`
+    /// (default, Webots' kinematic mode) or `stop`; see [`WallContact`].
     pub wall_contact: WallContact,
 }
 
@@ -110,8 +111,7 @@ pub struct RobotConfig {
 #[serde(rename_all = "snake_case")]
 pub enum WallContact {
     /// The translation of that substep and of the rest of the agent step is
-    /// cancelled; the round body only pivots (default).
-    #[default]
+    /// cancelled; the round body only pivots.
     Stop,
     /// The disc is pushed back out along the contact normal by the overlap
     /// depth, so the part of the motion along the obstacle remains: the
@@ -119,7 +119,11 @@ pub enum WallContact {
     /// meets head-on. This is Webots' kinematic mode
     /// (`WbSimulationCluster::collideKinematicRobots` adds `normal * depth`
     /// per contact). Where the pushed-out disc still overlaps (a corner)
-    /// after a few pushes, the substep's translation is cancelled.
+    /// after a few pushes, the substep's translation is cancelled (default).
+    ///
+    /// With the default bumpers (the whole front half) every contact made
+    /// driving forward bumps, so `Stop` and `Slide` then give identical runs.
+    #[default]
     Slide,
 }
 
@@ -139,7 +143,7 @@ impl Default for RobotConfig {
             goal_min_sum: 1.6,
             goal_reward: 1000.0,
             light_input: LightInput::BrightHigh,
-            wall_contact: WallContact::Stop,
+            wall_contact: WallContact::Slide,
         }
     }
 }

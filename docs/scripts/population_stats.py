@@ -5,8 +5,9 @@ Usage: population_stats.py RUN_DIR|FILE [...]
 
 For every repeat-K/population.json under each run directory (or for each
 population.json, snapshot-T.json or checkpoint.json file named), prints the
-numerosity-weighted mean prediction error of all micro-classifiers, and
-of those with experience <= 20, > 20 and > 100; the share of the
+numerosity-weighted mean prediction error of all micro-classifiers and
+the share of them with an error below eps0 = 10 (fully accurate), the
+same error for those with experience <= 20, > 20 and > 100; the share of the
 population in each experience band; and the mean error of classifiers
 with experience > 100 by hidden layer size (8 stands for 8 or more).
 A second line gives, by hidden layer size (10 stands for 10 or more), the
@@ -42,7 +43,8 @@ def report(path):
         ("exp>20", [c for c in cls if c["experience"] > 20]),
         ("exp>100", [c for c in cls if c["experience"] > 100]),
     ]
-    parts = [f"all: n={total} err={err:.1f}"]
+    accurate = sum(c["numerosity"] for c in cls if c["error"] < 10.0)
+    parts = [f"all: n={total} err={err:.1f} err<10: {100 * accurate / total:.1f}%"]
     for name, sel in bands:
         n, e = weighted(sel)
         parts.append(f"{name}: {100 * n / total:.1f}% err={e:.1f}")

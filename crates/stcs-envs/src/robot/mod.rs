@@ -114,12 +114,12 @@ pub enum WallContact {
     /// cancelled; the round body only pivots.
     Stop,
     /// The disc is pushed back out along the contact normal by the overlap
-    /// depth, so the part of the motion along the obstacle remains: the
+    /// depth (default), so the part of the motion along the obstacle remains: the
     /// robot slides along a wall it meets at an angle and is held by one it
     /// meets head-on. This is Webots' kinematic mode
     /// (`WbSimulationCluster::collideKinematicRobots` adds `normal * depth`
     /// per contact). Where the pushed-out disc still overlaps (a corner)
-    /// after a few pushes, the substep's translation is cancelled (default).
+    /// after a few pushes, the substep's translation is cancelled.
     ///
     /// With the default bumpers (the whole front half) every contact made
     /// driving forward bumps, so `Stop` and `Slide` then give identical runs.

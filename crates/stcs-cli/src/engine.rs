@@ -127,10 +127,10 @@ impl<N: Network, E: EnvFromConfig> RunEngine for Tcs<N, E> {
 macro_rules! with_engine {
     ($config:expr, $f:ident ( $($arg:expr),* $(,)? )) => {{
         use $crate::config::{EnvConfig as Ec, Representation as Rp};
-        use stcs::net::{Mlp, Spiking};
-        use stcs::tcs::Tcs;
-        use stcs_envs::robot::Robot;
-        use stcs_envs::{GridWorld, MountainCar};
+        use $crate::stcs::net::{Mlp, Spiking};
+        use $crate::stcs::tcs::Tcs;
+        use $crate::stcs_envs::robot::Robot;
+        use $crate::stcs_envs::{GridWorld, MountainCar};
         match (&$config.representation, &$config.environment) {
             (Rp::Spiking, Ec::MountainCar(_)) => $f::<Tcs<Spiking, MountainCar>>($($arg),*),
             (Rp::Spiking, Ec::Grid(_)) => $f::<Tcs<Spiking, GridWorld>>($($arg),*),

@@ -1,25 +1,15 @@
 //! The `stcs` command-line tool: run, resume and report Spiking TCS
 //! experiments, list and print configs, and inspect environments.
 //!
-//! A thin binary over the `stcs` and `stcs-envs` libraries: raw input is
-//! made valid in [`config`], engines are picked in [`engine`], repeats run
-//! in [`runner`], files are written by [`output`], figures and tables by
-//! [`report`]. Every error is printed once, on one line, and the process
-//! exits non-zero. [`replay`] draws learned paths from saved snapshots.
-
-mod args;
-mod config;
-mod engine;
-mod output;
-mod replay;
-mod report;
-mod runner;
-mod trace;
+//! A thin binary over the `stcs_cli` library (and through it `stcs` and
+//! `stcs-envs`): every error is printed once, on one line, and the process
+//! exits non-zero.
 
 use anyhow::{bail, Context, Result};
 use args::{Cli, Command, ConfigArgs, RunArgs};
 use clap::Parser;
 use config::{Overrides, Source};
+use stcs_cli::{args, config, engine, output, replay, report, runner, trace, with_engine};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {

@@ -239,10 +239,6 @@ impl Environment for BumpLogger {
         Ok(())
     }
 
-    fn max_reward(&self) -> f64 {
-        self.robot.max_reward()
-    }
-
     fn generality_probes(&self) -> Vec<Vec<f64>> {
         self.robot.generality_probes()
     }

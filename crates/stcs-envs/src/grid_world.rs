@@ -402,6 +402,7 @@ impl Environment for GridWorld {
             reward: if done { self.config.reward } else { 0.0 },
             done,
             forced_drop: false,
+            truncated: false,
         }
     }
 
@@ -427,10 +428,6 @@ impl Environment for GridWorld {
         self.axes = [Axis::at(state[0]), Axis::at(state[1])];
         obs[..2].copy_from_slice(state);
         Ok(())
-    }
-
-    fn max_reward(&self) -> f64 {
-        self.config.reward
     }
 
     fn optimum(&self, t_drop: usize) -> Option<Optimum> {

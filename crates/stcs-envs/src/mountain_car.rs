@@ -220,6 +220,7 @@ impl Environment for MountainCar {
             reward: if done { self.config.reward } else { 0.0 },
             done,
             forced_drop: false,
+            truncated: false,
         }
     }
 
@@ -245,10 +246,6 @@ impl Environment for MountainCar {
         self.v = state[1];
         obs[..2].copy_from_slice(state);
         Ok(())
-    }
-
-    fn max_reward(&self) -> f64 {
-        self.config.reward
     }
 
     /// Computed by [`estimate_optimum`] with [`SolverParams::default`]:

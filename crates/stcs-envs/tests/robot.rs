@@ -330,7 +330,6 @@ fn the_goal_is_x_plus_y_above_1_6() {
     }
     // Δ(x + y) = 0.02 needs 0.02/√2 = 14.1 mm at 4.8 mm per step.
     assert_eq!(steps, 3);
-    assert_eq!(robot.max_reward(), 1000.0);
 }
 
 #[test]

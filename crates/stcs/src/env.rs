@@ -12,12 +12,29 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Debug;
 
 /// What one agent step produced.
+///
+/// How the engine uses it (the temporal reward of the paper, generalised to
+/// rewards at any step):
+/// - `reward` is summed over the agent steps of a macro step, into `r`.
+///   When the macro step ends at `done`, its action set is updated with
+///   `P = exp(-phi t_t) r`; otherwise the set, as \[A\]-1, is updated at the
+///   next match-set formation with `P = exp(-phi t_t) r + exp(-rho t_i) maxP`
+///   (`t_t` as `Params::reward_time` says). The paper's tasks pay only at the
+///   goal, so for them `r = 0` before it.
+/// - `done` ends the trial at a terminal state (the goal, or a failure such as
+///   a fallen pole): the last action set gets the terminal update above.
+/// - `truncated` (without `done`) ends the trial at a time limit: the last
+///   action set gets no update, as at the engine's own macro-step limit.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Outcome {
-    /// Immediate external reward.
+    /// Immediate external reward of this agent step.
     pub reward: f64,
-    /// The goal was reached: the trial ends.
+    /// A terminal state was reached (the goal): the trial ends.
     pub done: bool,
+    /// The trial was cut short (a time limit) without reaching a terminal
+    /// state: the trial ends with no update of the last action set.
+    #[serde(default)]
+    pub truncated: bool,
     /// The environment forces the current action set to be dropped and a new
     /// match set to be formed at the next step (the robot's bumpers).
     pub forced_drop: bool,
@@ -46,11 +63,30 @@ pub struct Optimum {
 
 /// A task the classifier system learns. Implementations are cheap to clone;
 /// every repeat of an experiment owns one.
+///
+/// Eight methods are required; the tracing methods ([`true_state`],
+/// [`true_state_names`], [`set_true_state`]), the static start, the
+/// subsumption probes and the optimum have defaults.
+///
+/// Limits a new environment meets:
+/// - at most four actions: a network has two action output bits (and a
+///   "don't match" bit), and [`decode`] maps the two bits to an action;
+/// - [`decode`] returning `None` means those bits advocate nothing: the
+///   classifier is left out of \[M\] (covering keeps drawing random networks
+///   until one advocates each action);
+/// - rewards: see [`Outcome`]. `eps0` (`Params::eps0`) is absolute: set it to
+///   about 1 % of the largest reward (the paper's 10 for a reward of 1000).
+///
+/// [`true_state`]: Environment::true_state
+/// [`true_state_names`]: Environment::true_state_names
+/// [`set_true_state`]: Environment::set_true_state
+/// [`decode`]: Environment::decode
 pub trait Environment: Clone + Debug + Send + Sync + 'static {
     /// Number of observed state variables (network inputs).
     fn state_dim(&self) -> usize;
 
-    /// Number of actions; actions are `0..n_actions()`.
+    /// Number of actions; actions are `0..n_actions()`, at most 4 (two
+    /// action bits).
     fn n_actions(&self) -> usize;
 
     /// `(low, high)` of each observed variable, used to scale it into `[0, 1]`
@@ -72,22 +108,32 @@ pub trait Environment: Clone + Debug + Send + Sync + 'static {
     /// Carry out `action`, write the next observation to `obs`.
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R, obs: &mut [f64]) -> Outcome;
 
-    /// The action advocated by a network's output bits, or `None` if those
-    /// bits advocate nothing.
+    /// The action advocated by a network's two action bits (`out1`, `out2`
+    /// of the [`Activation`]; the engine has already checked the
+    /// don't-match bit), or `None` if those bits advocate nothing: such a
+    /// classifier does not join \[M\] in that state.
     fn decode(&self, activation: Activation) -> Option<usize>;
 
-    /// The true (noise-free) state, for paths and traces.
-    fn true_state(&self) -> Vec<f64>;
+    /// The true (noise-free) state, for paths and traces. The default is
+    /// empty: recorded paths then hold no states.
+    fn true_state(&self) -> Vec<f64> {
+        Vec::new()
+    }
 
-    /// Names of the true state variables, same length as [`true_state`](Environment::true_state).
-    fn true_state_names(&self) -> &[&'static str];
+    /// Names of the true state variables, same length as
+    /// [`true_state`](Environment::true_state). Default: none.
+    fn true_state_names(&self) -> &[&'static str] {
+        &[]
+    }
 
     /// Put the environment in a given true state (for traces and tests),
-    /// writing the matching observation to `obs` without noise.
-    fn set_true_state(&mut self, state: &[f64], obs: &mut [f64]) -> Result<(), StateError>;
-
-    /// The largest external reward, used to scale `eps0` (1% of it by default).
-    fn max_reward(&self) -> f64;
+    /// writing the matching observation to `obs` without noise. The default
+    /// refuses: the environment cannot be traced from a given state.
+    fn set_true_state(&mut self, _state: &[f64], _obs: &mut [f64]) -> Result<(), StateError> {
+        Err(StateError(
+            "this environment cannot be put in a given state".into(),
+        ))
+    }
 
     /// Scaled states used to compare two networks' generality in GA
     /// subsumption; each of length `state_dim()`, in `[0, 1]`. The default is

@@ -466,6 +466,7 @@ impl Robot {
             reward: if done { self.config.goal_reward } else { 0.0 },
             done,
             forced_drop: bumped,
+            truncated: false,
         }
     }
 
@@ -668,10 +669,6 @@ impl Environment for Robot {
         self.pose = Pose::new(x, y, wrap_heading(heading));
         self.observe_clean(obs);
         Ok(())
-    }
-
-    fn max_reward(&self) -> f64 {
-        self.config.goal_reward
     }
 
     /// 256 noise-free scaled observations from fixed-seed random poses

@@ -90,9 +90,6 @@ impl Environment for Square {
     fn set_true_state(&mut self, _: &[f64], _: &mut [f64]) -> Result<(), StateError> {
         Ok(())
     }
-    fn max_reward(&self) -> f64 {
-        1000.0
-    }
 }
 
 /// An engine whose population is `n` spiking classifiers for 2 inputs as

@@ -121,10 +121,18 @@ pub struct TcsState<N> {
 
 /// How a drop-decision cycle ended.
 enum CycleEnd {
-    /// The goal was reached (the trial ends).
+    /// A terminal state was reached (the trial ends).
     Goal,
-    /// \[A\] was dropped after this many agent steps.
-    Dropped { agent_steps: usize },
+    /// The environment cut the trial short (the trial ends, no update).
+    Truncated,
+    /// \[A\] was dropped after `agent_steps` agent steps, having received
+    /// the external reward `reward` over them, discounted by `discount`
+    /// (`exp(-phi t_t)` at the drop).
+    Dropped {
+        agent_steps: usize,
+        reward: f64,
+        discount: f64,
+    },
 }
 
 /// One prediction-array entry: the fitness-weighted sums over the action's
@@ -308,21 +316,25 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         };
         sc.prev.clear();
         sc.prev_formed.clear();
-        // Agent steps of [A]-1, once there is one.
-        let mut prev_ti = None;
+        // [A]-1's agent steps and discounted external reward, once there is one.
+        let mut prev = None;
         while report.macro_steps < self.params.max_macro_steps {
             let max_p = self.form_match_set(learn, explore, sc, &mut report)?;
-            if let (Some(ti), true) = (prev_ti, learn) {
-                self.update_previous(ti, max_p, explore, sc, &mut report);
+            if let (Some((ti, r)), true) = (prev, learn) {
+                self.update_previous(ti, r, max_p, explore, sc, &mut report);
             }
             let action = self.form_action_set(explore, sc, &mut report);
             match self.drop_cycle(action, learn, explore, sc, &mut report) {
-                CycleEnd::Goal => return Ok(report),
-                CycleEnd::Dropped { agent_steps } => {
+                CycleEnd::Goal | CycleEnd::Truncated => return Ok(report),
+                CycleEnd::Dropped {
+                    agent_steps,
+                    reward,
+                    discount,
+                } => {
                     std::mem::swap(&mut sc.prev, &mut sc.a);
                     std::mem::swap(&mut sc.prev_formed, &mut sc.a_formed);
                     sc.s_prev.copy_from_slice(&sc.s_a);
-                    prev_ti = Some(agent_steps);
+                    prev = Some((agent_steps, discount * reward));
                 }
             }
         }
@@ -359,11 +371,14 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         Ok(self.prediction_array(&sc.m, &sc.s, &mut sc.pa))
     }
 
-    /// \[A\]-1, which lasted `prev_ti` agent steps, gets the discounted best
-    /// prediction `max_p` of the new state; then its GA (explore trials).
+    /// \[A\]-1, which lasted `prev_ti` agent steps and earned the discounted
+    /// external reward `reward` (0 in the paper's tasks), gets that plus the
+    /// discounted best prediction `max_p` of the new state; then its GA
+    /// (explore trials).
     fn update_previous(
         &mut self,
         prev_ti: usize,
+        reward: f64,
         max_p: Option<f64>,
         explore: bool,
         sc: &mut Scratch,
@@ -374,7 +389,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             RewardTime::MacroStepsToGo => (-p.phi).exp(),
             _ => 1.0,
         };
-        let target = macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
+        let target =
+            reward + macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
         self.update_set(&sc.prev, &sc.prev_formed, &sc.s_prev, target);
         if explore {
             let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
@@ -421,8 +437,10 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         report: &mut TrialReport,
     ) -> CycleEnd {
         let mut ti = 0usize;
+        let mut reward = 0.0;
         loop {
             let out = self.env.step(action, &mut self.rng, &mut sc.obs);
+            reward += out.reward;
             report.agent_steps += 1;
             ti += 1;
             if learn && self.params.ga_clock == GaClock::AgentSteps {
@@ -440,9 +458,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             if out.done {
                 report.reached_goal = true;
                 if learn {
-                    self.reward_goal(out.reward, explore, sc, report);
+                    self.reward_goal(reward, explore, sc, report);
                 }
                 return CycleEnd::Goal;
+            }
+            if out.truncated {
+                return CycleEnd::Truncated;
             }
             let dropped = if out.forced_drop {
                 report.drops.forced += 1;
@@ -463,13 +484,29 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 }
             };
             if dropped {
-                return CycleEnd::Dropped { agent_steps: ti };
+                return CycleEnd::Dropped {
+                    agent_steps: ti,
+                    reward,
+                    discount: self.reward_discount(report),
+                };
             }
         }
     }
 
-    /// \[A\] reached the goal: update it with the immediate reward, then its
-    /// GA (explore trials).
+    /// `exp(-phi t_t)`, the discount of an external reward received now,
+    /// with `t_t` as `reward_time` says.
+    fn reward_discount(&self, report: &TrialReport) -> f64 {
+        let p = &self.params;
+        let tt = match p.reward_time {
+            RewardTime::MacroSteps => report.macro_steps,
+            RewardTime::AgentSteps => report.agent_steps,
+            RewardTime::MacroStepsToGo => 1,
+        };
+        (-p.phi * tt as f64).exp()
+    }
+
+    /// \[A\] reached a terminal state: update it with the discounted reward
+    /// of its macro step, then its GA (explore trials).
     fn reward_goal(
         &mut self,
         reward: f64,
@@ -477,13 +514,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         sc: &mut Scratch,
         report: &mut TrialReport,
     ) {
-        let p = &self.params;
-        let tt = match p.reward_time {
-            RewardTime::MacroSteps => report.macro_steps,
-            RewardTime::AgentSteps => report.agent_steps,
-            RewardTime::MacroStepsToGo => 1,
-        };
-        let target = (-p.phi * tt as f64).exp() * reward;
+        let target = self.reward_discount(report) * reward;
         self.update_set(&sc.a, &sc.a_formed, &sc.s_a, target);
         if explore {
             let mut live = [&mut sc.a, &mut sc.a_formed];

@@ -63,6 +63,7 @@ impl Environment for ScriptEnv {
             reward: if done { 1000.0 } else { 0.0 },
             done,
             forced_drop: self.force_at == Some(self.t),
+            truncated: false,
         }
     }
     fn decode(&self, a: Activation) -> Option<usize> {
@@ -76,9 +77,6 @@ impl Environment for ScriptEnv {
     }
     fn set_true_state(&mut self, _: &[f64], _: &mut [f64]) -> Result<(), StateError> {
         Ok(())
-    }
-    fn max_reward(&self) -> f64 {
-        1000.0
     }
 }
 

@@ -1,0 +1,36 @@
+//! # stcs-cli — the `stcs` tool, and the pieces of it a program can call
+//!
+//! The `stcs` binary is a thin dispatcher over this library. The modules are
+//! public so that a user's own binary, a Python extension or a notebook can
+//! load configs, run repeats into a run directory and draw reports exactly
+//! as the CLI does:
+//!
+//! - [`config`]: presets and TOML files made valid in one place, with
+//!   dotted `--set` overrides;
+//! - [`engine`]: from a config to a concrete, statically typed engine
+//!   ([`with_engine!`]);
+//! - [`runner`]: repeats in parallel into a run directory, with checkpoints
+//!   and resume;
+//! - [`output`]: atomic writes and the metrics CSV;
+//! - [`report`]: figures and Table-1-style summaries of one or two runs;
+//! - [`replay`]: learned paths from saved snapshots;
+//! - [`trace`]: an environment stepped under fixed actions;
+//! - [`args`]: the command line, as clap parses it.
+//!
+//! Every function returns `anyhow::Result`; errors are one line naming the
+//! field or file at fault.
+
+pub mod args;
+pub mod config;
+pub mod engine;
+pub mod output;
+pub mod replay;
+pub mod report;
+pub mod runner;
+pub mod trace;
+
+/// The engine library, re-exported so that [`with_engine!`] and user code
+/// name one dependency.
+pub use stcs;
+/// The paper's environments, re-exported for the same reason.
+pub use stcs_envs;

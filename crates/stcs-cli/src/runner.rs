@@ -20,16 +20,26 @@ use std::time::Instant;
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
 
 /// Checkpoint format version.
-const FORMAT: u32 = 1;
+pub const FORMAT: u32 = 1;
 
-#[derive(Serialize, Deserialize)]
-struct Checkpoint<S> {
-    format: u32,
-    repeat: u64,
-    seed: u64,
-    elapsed_s: f64,
-    progress: Progress,
-    engine: S,
+/// A repeat's checkpoint or snapshot file (`checkpoint.json`,
+/// `snapshot-<T>.json`): the engine's state with the experiment's
+/// progress. Readers ignore fields they do not know, so a writer may add
+/// its own (the Python package stores the config beside them).
+#[derive(Debug, Serialize, Deserialize)]
+pub struct Checkpoint<S> {
+    /// [`FORMAT`].
+    pub format: u32,
+    /// Repeat index.
+    pub repeat: u64,
+    /// The repeat's engine seed (`stcs::rng::repeat_seed(config.seed, repeat)`).
+    pub seed: u64,
+    /// Wall time spent so far.
+    pub elapsed_s: f64,
+    /// The schedule's progress.
+    pub progress: Progress,
+    /// The engine's state (`stcs::tcs::TcsState`).
+    pub engine: S,
 }
 
 /// A finished repeat's outcome (`repeat-<k>/result.json`).
@@ -113,7 +123,7 @@ pub fn load_state<S: serde::de::DeserializeOwned>(path: &Path) -> Result<(u64, S
 }
 
 /// Read and parse a checkpoint; a corrupt file is a one-line error naming it.
-fn read_checkpoint<S: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<S>> {
+pub fn read_checkpoint<S: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkpoint<S>> {
     let bytes = std::fs::read(path)
         .with_context(|| format!("cannot read checkpoint {}", path.display()))?;
     let c: Checkpoint<S> = serde_json::from_slice(&bytes).map_err(|e| {

@@ -238,7 +238,8 @@ struct Extra {
 /// - `env`: `None` for the config's built-in task, or a Gymnasium
 ///   environment (`Box` observations, `Discrete` actions) or any object
 ///   with Gymnasium's `reset` / `step`;
-/// - `seed`: the master seed (default the config's); the engine is seeded
+/// - `seed`: the master seed (default the config's; the engine's `config`
+///   then has this seed); the engine is seeded
 ///   with `repeat_seed(seed, repeat)`, as repeat `repeat` of `stcs run`;
 /// - `bounds`: `[(lo, hi), ...]` scaling bounds, required where the
 ///   observation space is unbounded; `n_actions`: for an object without
@@ -312,8 +313,15 @@ impl PyEngine {
         decode: Option<Vec<Option<usize>>>,
         names: Option<Vec<String>>,
     ) -> PyResult<Self> {
-        let config = config_arg(config)?;
+        let mut config = config_arg(config)?;
         let master_seed = seed.unwrap_or(config.config.seed);
+        if master_seed > i64::MAX as u64 {
+            return Err(PyValueError::new_err(format!(
+                "seed = {master_seed} is out of range: at most 2^63 - 1"
+            )));
+        }
+        // The engine's config records the seed it runs with (saved with it).
+        config.config.seed = master_seed;
         let engine_seed = stcs::rng::repeat_seed(master_seed, repeat);
         let (inner, env_error) = match env {
             None => {

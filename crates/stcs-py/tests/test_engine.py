@@ -101,3 +101,14 @@ def test_run_refuses_a_used_directory(tmp_path):
     (tmp_path / "used" / "file").write_text("x")
     with pytest.raises(ValueError, match="already exists"):
         stcs.run(small(), out=tmp_path / "used")
+
+
+def test_metrics_without_pandas(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pandas", None)  # import pandas now fails
+    m = stcs.Engine(small()).run()
+    assert isinstance(m, dict)
+    assert m["trial"].dtype == np.int64 and list(m["trial"]) == [25, 50]
+    assert m["static_macro_steps"].dtype == np.float64
+    assert set(m) == set(stcs.METRICS_COLUMNS)

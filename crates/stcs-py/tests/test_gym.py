@@ -129,6 +129,8 @@ def test_save_load_with_gym_continues_bit_identically(tmp_path):
         stcs.Engine.load(tmp_path / "mc.json")
     b = stcs.Engine.load(tmp_path / "mc.json", env=gym.make("MountainCar-v0"))
     ma, mb = a.run(), b.run()
+    # a Python environment has no static start: empty static columns (NaN)
+    assert np.isnan(np.asarray(ma["static_macro_steps"], dtype=float)).all()
     for col in stcs.METRICS_COLUMNS:
         if col != "elapsed_s":
             np.testing.assert_array_equal(np.asarray(ma[col]), np.asarray(mb[col]))

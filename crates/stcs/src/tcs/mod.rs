@@ -171,6 +171,14 @@ struct Scratch {
     /// \[A\]-1 as formed.
     prev_formed: Vec<usize>,
     keep: Vec<usize>,
+    /// Members of \[A\] that already processed the current state inside the
+    /// drop decision: when the cycle ends there, the next \[M\] reuses their
+    /// result instead of stepping their networks a second time on it.
+    evaluated: Vec<usize>,
+    /// Per classifier: in `evaluated` (sized on use).
+    mark: Vec<bool>,
+    /// The classifiers not in `evaluated`.
+    rest: Vec<usize>,
     pa: Vec<PaEntry>,
     /// The prediction array over \[A\] when its members disagree.
     pa_a: Vec<PaEntry>,
@@ -316,6 +324,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         };
         sc.prev.clear();
         sc.prev_formed.clear();
+        sc.evaluated.clear();
         // [A]-1's agent steps and discounted external reward, once there is one.
         let mut prev = None;
         while report.macro_steps < self.params.max_macro_steps {
@@ -351,7 +360,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         sc: &mut Scratch,
         report: &mut TrialReport,
     ) -> Result<Option<f64>, TcsError> {
-        self.match_set(&sc.s, &mut sc.m);
+        self.match_set_reusing(&sc.s, &mut sc.m, &sc.evaluated, &mut sc.mark, &mut sc.rest);
+        sc.evaluated.clear();
         if explore {
             let (failed, created) =
                 self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
@@ -441,6 +451,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         loop {
             let out = self.env.step(action, &mut self.rng, &mut sc.obs);
             reward += out.reward;
+            sc.evaluated.clear();
             report.agent_steps += 1;
             ti += 1;
             if learn && self.params.ga_clock == GaClock::AgentSteps {
@@ -545,6 +556,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             return None;
         }
         self.evaluate(&sc.a, &sc.s);
+        sc.evaluated.clear();
+        sc.evaluated.extend_from_slice(&sc.a);
         let cls = self.pop.classifiers();
         let n_match = sc.a.iter().filter(|&&i| cls[i].act.is_some()).count();
         if n_match == 0 {
@@ -590,8 +603,43 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// Every classifier processes `s`; `m` receives those that match and
     /// advocate an action.
     fn match_set(&mut self, s: &[f64], m: &mut Vec<usize>) {
+        self.match_set_reusing(s, m, &[], &mut Vec::new(), &mut Vec::new());
+    }
+
+    /// [`Self::match_set`], except that the classifiers in `done` have
+    /// already processed `s` at this agent step (members of a dropped \[A\]):
+    /// their result is reused, so every classifier's network steps once per
+    /// agent step. `mark` and `rest` are scratch buffers.
+    fn match_set_reusing(
+        &mut self,
+        s: &[f64],
+        m: &mut Vec<usize>,
+        done: &[usize],
+        mark: &mut Vec<bool>,
+        rest: &mut Vec<usize>,
+    ) {
         let netp = self.params.net;
         let env = &self.env;
+        if !done.is_empty() {
+            let n = self.pop.classifiers().len();
+            mark.clear();
+            mark.resize(n, false);
+            for &i in done {
+                mark[i] = true;
+            }
+            rest.clear();
+            rest.extend((0..n).filter(|&i| !mark[i]));
+            N::activate_set(
+                self.pop.classifiers_mut(),
+                rest,
+                s,
+                &netp,
+                |c| &mut c.net,
+                |c, a| c.act = a.advocated(|a| env.decode(a)),
+            );
+            self.collect_matching(m);
+            return;
+        }
         let eval = |cls: &mut [Classifier<N>]| {
             N::activate_all(
                 cls,
@@ -607,6 +655,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         } else {
             eval(cls);
         }
+        self.collect_matching(m);
+    }
+
+    /// `m` receives the classifiers whose last activation matched and
+    /// advocated an action.
+    fn collect_matching(&self, m: &mut Vec<usize>) {
         m.clear();
         m.extend(
             self.pop

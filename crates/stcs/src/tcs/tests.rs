@@ -17,6 +17,10 @@ struct ScriptEnv {
     actions: Vec<usize>,
     decodes: bool,
     force_at: Option<usize>,
+    /// Reward paid at every agent step before the goal.
+    step_reward: f64,
+    /// The agent step at which the trial is truncated.
+    truncate_at: Option<usize>,
 }
 
 const BOUNDS: [(f64, f64); 2] = [(0.0, 100.0), (0.0, 1.0)];
@@ -29,6 +33,8 @@ impl ScriptEnv {
             actions: Vec::new(),
             decodes: true,
             force_at: None,
+            step_reward: 0.0,
+            truncate_at: None,
         }
     }
 }
@@ -60,10 +66,10 @@ impl Environment for ScriptEnv {
         obs.copy_from_slice(&[self.t as f64, 0.0]);
         let done = self.t >= self.goal_after;
         Outcome {
-            reward: if done { 1000.0 } else { 0.0 },
+            reward: if done { 1000.0 } else { self.step_reward },
             done,
             forced_drop: self.force_at == Some(self.t),
-            truncated: false,
+            truncated: self.truncate_at == Some(self.t),
         }
     }
     fn decode(&self, a: Activation) -> Option<usize> {
@@ -165,17 +171,55 @@ fn all_agree_and_persist() {
 
 #[test]
 fn none_match_drops() {
-    // both match at [M], neither at the next state, both again at the new [M]
-    let s: &[Bits] = &[A0, NO, A0, A0];
-    let mut t = engine(&[(s, 100.0, 0.5), (s, 100.0, 0.5)], 3, 20);
+    // 0 and 1 match at [M] and stop matching at the next state, so [A] is
+    // dropped; the new [M] on that state reuses their result (they do not
+    // match) and holds 2, which now advocates action 0
+    let s: &[Bits] = &[A0, NO, A0];
+    let mut t = engine(&[(s, 100.0, 0.5), (s, 100.0, 0.5), (&[A1, A0], 50.0, 0.5)], 3, 20);
     let r = t.trial(TrialMode::Exploit, false).unwrap();
     assert_eq!(r.drops.no_match, 1);
     assert_eq!((r.macro_steps, r.agent_steps), (2, 3));
-    // [A]-1 = both, 1 agent step long, target from PA = 100
+    // [A]-1 = {0, 1}, 1 agent step long, target from the PA of {2} = 50
     assert_eq!(t.updates[0].0, vec![0, 1]);
-    assert!(close(t.updates[0].1, delayed_target(1, 100.0)));
-    assert_eq!(t.updates[1].0, vec![0, 1]);
+    assert!(close(t.updates[0].1, delayed_target(1, 50.0)));
+    assert_eq!(t.updates[1].0, vec![2]);
     assert!(close(t.updates[1].1, goal_target(2)));
+}
+
+/// One network evaluation per classifier per agent step: members of a
+/// dropped [A] already processed the state on which the next [M] forms, and
+/// are not stepped again on it.
+#[test]
+fn a_dropped_set_is_not_evaluated_twice_on_one_state() {
+    let s: &[Bits] = &[A0, NO, A0];
+    let mut t = engine(&[(s, 100.0, 0.5), (&[A1, A0], 50.0, 0.5)], 3, 20);
+    t.trial(TrialMode::Exploit, false).unwrap();
+    // classifier 0: [M] at the start, the drop decision after step 1; the
+    // second [M] reuses that result. Classifier 1: the two [M] formations.
+    let pos: Vec<usize> = t.population().classifiers().iter().map(|c| c.net.pos).collect();
+    assert_eq!(pos[0], 2);
+}
+
+/// Rewards before the terminal state enter the delayed target; a truncated
+/// trial ends without updating its last action set.
+#[test]
+fn rewards_before_the_goal_enter_the_target_and_truncation_ends_the_trial() {
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 6, 2);
+    t.env.step_reward = 3.0;
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps), (3, 6));
+    // [A]-1 lasted 2 agent steps and earned 2 x 3, discounted by
+    // exp(-phi t_t) with t_t = 1 macro step so far
+    let r1 = (-0.45f64).exp() * 6.0;
+    assert!(close(t.updates[0].1, r1 + delayed_target(2, 100.0)));
+    // the terminal set (agent steps 5 and 6) earned 3 before the goal's 1000
+    assert!(close(t.updates[2].1, (-0.45f64 * 3.0).exp() * 1003.0));
+
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 5, 20);
+    t.env.truncate_at = Some(3);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!((r.macro_steps, r.agent_steps, r.reached_goal), (1, 3, false));
+    assert!(t.updates.is_empty());
 }
 
 #[test]

@@ -329,10 +329,19 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         let mut prev = None;
         while report.macro_steps < self.params.max_macro_steps {
             let max_p = self.form_match_set(learn, explore, sc, &mut report)?;
+            // As in XCS: the action is chosen and [A] formed from [M] and its
+            // prediction array as formed, before [A]-1's update and GA.
+            let mut action = self.form_action_set(explore, sc, &mut report);
             if let (Some((ti, r)), true) = (prev, learn) {
                 self.update_previous(ti, r, max_p, explore, sc, &mut report);
+                if sc.a.is_empty() && !sc.m.is_empty() {
+                    // The GA deleted every member of [A]: choose again from
+                    // what is left of [M], so that an empty set never
+                    // controls the agent.
+                    self.prediction_array(&sc.m, &sc.s, &mut sc.pa);
+                    action = self.form_action_set(explore, sc, &mut report);
+                }
             }
-            let action = self.form_action_set(explore, sc, &mut report);
             match self.drop_cycle(action, learn, explore, sc, &mut report) {
                 CycleEnd::Goal | CycleEnd::Truncated => return Ok(report),
                 CycleEnd::Dropped {
@@ -403,7 +412,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             reward + macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
         self.update_set(&sc.prev, &sc.prev_formed, &sc.s_prev, target);
         if explore {
-            let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
+            let mut live = [
+                &mut sc.m,
+                &mut sc.prev,
+                &mut sc.prev_formed,
+                &mut sc.a,
+                &mut sc.a_formed,
+            ];
             report.ga_events += usize::from(self.run_ga_in(1, 2, &mut live));
         }
     }

@@ -200,6 +200,51 @@ fn a_dropped_set_is_not_evaluated_twice_on_one_state() {
     assert_eq!(pos[0], 2);
 }
 
+/// The GA in [A]-1 deletes the only advocate of the action the prediction
+/// array offers. The action is chosen and [A] formed before that GA (as in
+/// XCS); when the deletion empties [A], the action is chosen again from what
+/// is left of [M], so an empty [A] never controls the agent.
+#[test]
+fn a_ga_deletion_never_leaves_an_empty_action_set_in_control() {
+    let p = Params {
+        t_drop: 1,
+        theta_ga: 0.0,
+        population: 4,
+        reward_time: RewardTime::MacroSteps,
+        ..Params::default()
+    }
+    .check()
+    .unwrap();
+    // 0 (action 0, p 100) and 1 (action 1, p 0) form [M] first: explore
+    // picks action 0, [A] = {0}, dropped after one step (t_drop 1). At the
+    // second [M] (goal after 3 agent steps), 0 and 1 no longer match; 2 is the only advocate of
+    // action 1 (p 1000) and covering adds an advocate of action 0 (p 0), so
+    // action 1 is chosen. The GA in [A]-1 = {0} then adds two offspring
+    // and deletes two classifiers; 2's huge action-set size makes it the
+    // first to go.
+    let scripts: &[(&[Bits], f64, f64)] = &[
+        (&[A0, NO], 100.0, 0.5),
+        (&[A1, NO], 0.0, 0.5),
+        (&[NO, A1], 1000.0, 0.5),
+    ];
+    let mut t = engine_with(scripts, 3, p);
+    t.pop.classifiers_mut()[2].set_size = 1e12;
+    let r = t.trial(TrialMode::Explore, false).unwrap();
+    assert!(r.ga_events >= 1);
+    assert_eq!(r.agent_steps, 3);
+    assert!(
+        t.population()
+            .classifiers()
+            .iter()
+            .all(|c| c.set_size < 1e12),
+        "the advocate of action 1 was deleted"
+    );
+    // the second action comes from a live advocate: no empty [A] was
+    // dropped for want of members
+    assert_eq!(r.drops.no_match, 0, "{r:?}");
+    assert_eq!(t.env().actions[..2], [0, 0]);
+}
+
 /// Rewards before the terminal state enter the delayed target; a truncated
 /// trial ends without updating its last action set.
 #[test]

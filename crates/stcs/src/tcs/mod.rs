@@ -876,8 +876,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             Niche::Formed => formed,
             Niche::Survivors => set,
         };
+        // Members of the formed niche that were never updated have no error
+        // estimate yet (error 0 would make them perfectly accurate and swamp
+        // the sum): only experienced classifiers count, as in XCS, where
+        // every member of the updated set has just been updated.
         let acc_sum: f64 = niche
             .iter()
+            .filter(|&&i| cls[i].experience > 0)
             .map(|&i| accuracy(cls[i].error, p.eps0, p.alpha, p.nu) * f64::from(cls[i].numerosity))
             .sum();
         for &i in set {

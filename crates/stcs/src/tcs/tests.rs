@@ -200,6 +200,29 @@ fn a_dropped_set_is_not_evaluated_twice_on_one_state() {
     assert_eq!(pos[0], 2);
 }
 
+/// With `fitness_niche = "formed"`, members of [A] as formed that left it
+/// and were never updated (error 0, experience 0) do not count in the
+/// relative-accuracy sum.
+#[test]
+fn unexperienced_members_of_the_formed_niche_do_not_swamp_accuracy() {
+    let p = Params {
+        t_drop: 20,
+        learn_in_exploit: true,
+        reward_time: RewardTime::MacroSteps,
+        fitness_niche: Niche::Formed,
+        ..Params::default()
+    }
+    .check()
+    .unwrap();
+    // as some_match_and_the_pick_matches: [A] as formed = {0, 1}, only 0
+    // survives and is updated
+    let mut t = engine_with(&[(&[A0], 100.0, 0.9), (&[A0, NO], 100.0, 0.1)], 3, p);
+    t.trial(TrialMode::Exploit, false).unwrap();
+    let c = &t.population().classifiers()[0];
+    // 0 is the only experienced member: relative accuracy 1
+    assert!(close(c.fitness, 0.9 + 0.2 * (1.0 - 0.9)), "{}", c.fitness);
+}
+
 /// The GA in [A]-1 deletes the only advocate of the action the prediction
 /// array offers. The action is chosen and [A] formed before that GA (as in
 /// XCS); when the deletion empties [A], the action is chosen again from what

@@ -11,6 +11,7 @@ pub(crate) mod testnet;
 
 pub use classifier::Classifier;
 pub use params::{
-    CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, ParamError, Params, RewardTime,
+    BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, ParamError, Params,
+    RewardTime,
 };
 pub use population::{Population, PopulationSummary};

@@ -66,6 +66,25 @@ pub enum Niche {
     Survivors,
 }
 
+/// The discount of \[A\]-1's bootstrapped target (`bootstrap_discount`).
+///
+/// The paper: "P = exp(-phi t_t) r + exp(-rho t_i) maxP". Only the first
+/// term carries `phi`; with `reward_time = "macro_steps_to_go"`, `t_t` counts
+/// the macro steps to the goal, which for the bootstrapped term means one
+/// more `exp(-phi)` per macro step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum BootstrapDiscount {
+    /// `exp(-phi) exp(-rho t_i) maxP` under `reward_time =
+    /// "macro_steps_to_go"` (and `exp(-rho t_i) maxP` under the other
+    /// clocks) (default).
+    #[default]
+    PhiAndRho,
+    /// `exp(-rho t_i) maxP` under every clock: the paper's equation with
+    /// `r = 0`, read literally.
+    Rho,
+}
+
 /// How the drop-decision cycle settles a disagreement among the matching
 /// members of \[A\] (the paper: "a member picked as in action selection
 /// decides").
@@ -168,6 +187,12 @@ pub struct Params {
     /// niche the survivors competed in), using the pruned members' current
     /// errors without updating them.
     pub fitness_niche: Niche,
+    /// Which set the action-set size estimate is taken over: the members
+    /// updated (`Survivors`, default), or \[A\] as formed from \[M\]
+    /// (`Formed`), whose size the GA niche and deletion see.
+    pub set_size_niche: Niche,
+    /// The discount of \[A\]-1's bootstrapped target.
+    pub bootstrap_discount: BootstrapDiscount,
     /// How a disagreement within \[A\] is settled.
     pub decide: Decide,
     /// What an explore trial does when covering leaves \[M\] empty.
@@ -211,6 +236,8 @@ impl Default for Params {
             ga_clock: GaClock::MacroSteps,
             ga_niche: Niche::Survivors,
             fitness_niche: Niche::Survivors,
+            set_size_niche: Niche::Survivors,
+            bootstrap_discount: BootstrapDiscount::PhiAndRho,
             decide: Decide::Member,
             empty_match_set: EmptyMatchSet::RandomAction,
             learn_in_exploit: false,

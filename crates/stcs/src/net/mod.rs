@@ -178,6 +178,28 @@ impl Default for InitSpec {
     }
 }
 
+/// How a spiking network receives its input (`engine.net.input_coding`).
+///
+/// The paper: "Each neuron has a membrane potential ... stimulation by
+/// incoming voltage (from either the input state or spikes from other
+/// neurons)", with input neurons in its Fig. 1.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum InputCoding {
+    /// Each input drives an LIF input neuron (`I` = the scaled input) whose
+    /// spikes reach the hidden layer through the input->hidden weights
+    /// (default, the literal reading of Fig. 1). From rest such a neuron
+    /// produces one of four spike patterns in five steps, cut at inputs
+    /// of about 0.05, 0.21 and 0.70, the same in every network.
+    #[default]
+    Neurons,
+    /// The scaled inputs enter the hidden neurons directly as currents,
+    /// `sum_i w_i x_i` at every network step ("stimulation by incoming
+    /// voltage from the input state"); the input neurons are unused. A
+    /// condition's boundaries then move with the evolved weights.
+    Currents,
+}
+
 /// Every constant of the networks and of their mutation, with the paper's
 /// values as defaults (section "Spiking Classifiers" and
 /// "Neuro-evolutionary Algorithm").
@@ -211,6 +233,9 @@ pub struct NetParams {
     /// before every activation, so that its outputs depend on the current
     /// input alone: an ablation for experiments, not the paper's model.
     pub persist_state: bool,
+    /// Spiking: how the inputs reach the hidden layer (default: input
+    /// neurons). See [`InputCoding`].
+    pub input_coding: InputCoding,
 }
 
 impl Default for NetParams {
@@ -228,6 +253,7 @@ impl Default for NetParams {
             rate_max: 1.0,
             new_neuron_connection_prob: 0.5,
             persist_state: true,
+            input_coding: InputCoding::Neurons,
         }
     }
 }

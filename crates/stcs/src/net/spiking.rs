@@ -259,7 +259,13 @@ impl Spiking {
     /// [`run_general`](Self::run_general) (inputs ascending, then hidden
     /// neurons ascending, from `0.0`), so both give bit-identical results.
     #[inline(never)]
-    fn run_fixed<const H: usize>(&mut self, input: &[f64], lif: Lif, steps: usize) -> [u64; 3] {
+    fn run_fixed<const H: usize>(
+        &mut self,
+        input: &[f64],
+        lif: Lif,
+        steps: usize,
+        coding: InputCoding,
+    ) -> [u64; 3] {
         let p = self.parts_with(H);
         // Fixed-length views of the weights: the indices below are provably
         // in bounds, and nothing is copied per call.
@@ -276,12 +282,23 @@ impl Spiking {
         let mut counts = [0u64; OUTPUTS];
         let m_in = p.m_in;
         let w_in = p.w_in;
-        for _ in 0..steps {
-            let mut current = [0.0; H];
-            for ((m, &x), w) in m_in.iter_mut().zip(input).zip(w_in.chunks_exact(H)) {
-                let s = lif.step(m, x);
+        // With input currents the drive is the same at every step.
+        let mut drive = [0.0; H];
+        if coding == InputCoding::Currents {
+            for (&x, w) in input.iter().zip(w_in.chunks_exact(H)) {
                 for j in 0..H {
-                    current[j] += gate(w[j], s);
+                    drive[j] += w[j] * x;
+                }
+            }
+        }
+        for _ in 0..steps {
+            let mut current = drive;
+            if coding == InputCoding::Neurons {
+                for ((m, &x), w) in m_in.iter_mut().zip(input).zip(w_in.chunks_exact(H)) {
+                    let s = lif.step(m, x);
+                    for j in 0..H {
+                        current[j] += gate(w[j], s);
+                    }
                 }
             }
             let mut spikes = [0u64; H];
@@ -311,7 +328,13 @@ impl Spiking {
 
     /// `steps` network steps for any hidden layer size over `MAX_FIXED`
     /// (any size at all in the tests); see [`run_fixed`](Self::run_fixed).
-    fn run_general(&mut self, input: &[f64], lif: Lif, steps: usize) -> [u64; 3] {
+    fn run_general(
+        &mut self,
+        input: &[f64],
+        lif: Lif,
+        steps: usize,
+        coding: InputCoding,
+    ) -> [u64; 3] {
         let h = self.h;
         // Smaller layers have no scratch in their buffer; only the tests
         // run them here, and they may allocate.
@@ -326,9 +349,15 @@ impl Spiking {
         let mut counts = [0u64; OUTPUTS];
         for _ in 0..steps {
             for ((m, &x), w) in p.m_in.iter_mut().zip(input).zip(p.w_in.chunks_exact(h)) {
-                let s = lif.step(m, x);
-                for (i, &w) in current.iter_mut().zip(w) {
-                    *i += gate(w, s);
+                if coding == InputCoding::Currents {
+                    for (i, &w) in current.iter_mut().zip(w) {
+                        *i += w * x;
+                    }
+                } else {
+                    let s = lif.step(m, x);
+                    for (i, &w) in current.iter_mut().zip(w) {
+                        *i += gate(w, s);
+                    }
                 }
             }
             for (j, (i, s)) in current.iter_mut().zip(&mut *s_cur).enumerate() {
@@ -408,8 +437,9 @@ impl Network for Spiking {
         }
         let lif = Lif::new(params);
         let steps = params.network_steps;
-        let counts = by_hidden_size!(self.h, H => self.run_fixed::<H>(input, lif, steps),
-            _ => self.run_general(input, lif, steps));
+        let coding = params.input_coding;
+        let counts = by_hidden_size!(self.h, H => self.run_fixed::<H>(input, lif, steps, coding),
+            _ => self.run_general(input, lif, steps, coding));
         activation(counts, params)
     }
 
@@ -732,25 +762,65 @@ mod tests {
             threshold: p.lif_threshold,
         };
         let mut rng = rng_from_seed(21);
-        for hidden in 1..=MAX_FIXED {
-            for n_in in [0, 1, 2, 6] {
-                let init = InitSpec {
-                    hidden,
-                    connection_prob: 0.8,
-                };
-                let mut fixed = Spiking::random(n_in, &init, &p, &mut rng);
-                let mut general = fixed.clone();
-                for _ in 0..20 {
-                    let x: Vec<f64> = (0..n_in).map(|_| rng.gen()).collect();
-                    let a = by_hidden_size!(hidden, H => fixed.run_fixed::<H>(&x, lif, 5),
-                        _ => unreachable!());
-                    let b = general.run_general(&x, lif, 5);
-                    assert_eq!(a, b);
-                    assert_eq!(fixed.potentials(), general.potentials());
-                    assert_eq!(fixed.prev_masks(), general.prev_masks());
+        for coding in [InputCoding::Neurons, InputCoding::Currents] {
+            for hidden in 1..=MAX_FIXED {
+                for n_in in [0, 1, 2, 6] {
+                    let init = InitSpec {
+                        hidden,
+                        connection_prob: 0.8,
+                    };
+                    let mut fixed = Spiking::random(n_in, &init, &p, &mut rng);
+                    let mut general = fixed.clone();
+                    for _ in 0..20 {
+                        let x: Vec<f64> = (0..n_in).map(|_| rng.gen()).collect();
+                        let a = by_hidden_size!(hidden,
+                            H => fixed.run_fixed::<H>(&x, lif, 5, coding),
+                            _ => unreachable!());
+                        let b = general.run_general(&x, lif, 5, coding);
+                        assert_eq!(a, b);
+                        assert_eq!(fixed.potentials(), general.potentials());
+                        assert_eq!(fixed.prev_masks(), general.prev_masks());
+                    }
                 }
             }
         }
+    }
+
+    /// With input currents, one hidden neuron driven by `w x` fires at a
+    /// rate set by the weight: a condition boundary moves with `w`, where
+    /// input neurons cut the input at the same places in every network.
+    #[test]
+    fn input_currents_move_the_boundary_with_the_weight() {
+        let p = NetParams {
+            input_coding: InputCoding::Currents,
+            ..NetParams::default()
+        };
+        // the hidden neuron drives "don't match" strongly: the network
+        // matches while the hidden neuron spikes fewer than 3 times
+        let matches = |w: f64, x: f64| {
+            let mut net = chain(Some(w), [None, None, Some(1.0)]);
+            !net.activate(&[x], &p).dont_match
+        };
+        // hidden: m += w x + 0.3 - 0.05 m; it needs a drive of about 0.7
+        // to fire at every step from step 2 on
+        let boundary = |w: f64| {
+            (0..=100)
+                .map(|k| k as f64 / 100.0)
+                .find(|&x| !matches(w, x))
+        };
+        let (b1, b2) = (boundary(1.0), boundary(0.8));
+        assert!(b1.is_some() && b2.is_some(), "{b1:?} {b2:?}");
+        assert!(b2.unwrap() > b1.unwrap(), "{b1:?} {b2:?}");
+        // with input neurons the cut is the same for both weights that pass
+        // a spike (1.0 and 0.75 both exceed the threshold in one step)
+        let q = NetParams::default();
+        let cut = |w: f64| {
+            (0..=100).map(|k| k as f64 / 100.0).find(|&x| {
+                let mut net = chain(Some(w), [None, None, Some(1.0)]);
+                net.activate(&[x], &q).dont_match
+            })
+        };
+        assert_eq!(cut(1.0), cut(0.75));
     }
 
     /// A straightforward step-by-step LIF network read from the genome, with

@@ -12,7 +12,9 @@
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
-use crate::lcs::{CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, Population, RewardTime};
+use crate::lcs::{
+    BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, Population, RewardTime,
+};
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
@@ -404,8 +406,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         report: &mut TrialReport,
     ) {
         let p = &self.params;
-        let macro_discount = match p.reward_time {
-            RewardTime::MacroStepsToGo => (-p.phi).exp(),
+        let macro_discount = match (p.reward_time, p.bootstrap_discount) {
+            (RewardTime::MacroStepsToGo, BootstrapDiscount::PhiAndRho) => (-p.phi).exp(),
             _ => 1.0,
         };
         let target =
@@ -863,7 +865,14 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         self.updates.push((set.to_vec(), target));
         let p = &self.params;
         let cls = self.pop.classifiers_mut();
-        let set_num: f64 = set.iter().map(|&i| f64::from(cls[i].numerosity)).sum();
+        let size_niche = match p.set_size_niche {
+            Niche::Formed => formed,
+            Niche::Survivors => set,
+        };
+        let set_num: f64 = size_niche
+            .iter()
+            .map(|&i| f64::from(cls[i].numerosity))
+            .sum();
         for &i in set {
             let c = &mut cls[i];
             c.experience += 1;

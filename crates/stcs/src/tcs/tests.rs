@@ -175,7 +175,11 @@ fn none_match_drops() {
     // dropped; the new [M] on that state reuses their result (they do not
     // match) and holds 2, which now advocates action 0
     let s: &[Bits] = &[A0, NO, A0];
-    let mut t = engine(&[(s, 100.0, 0.5), (s, 100.0, 0.5), (&[A1, A0], 50.0, 0.5)], 3, 20);
+    let mut t = engine(
+        &[(s, 100.0, 0.5), (s, 100.0, 0.5), (&[A1, A0], 50.0, 0.5)],
+        3,
+        20,
+    );
     let r = t.trial(TrialMode::Exploit, false).unwrap();
     assert_eq!(r.drops.no_match, 1);
     assert_eq!((r.macro_steps, r.agent_steps), (2, 3));
@@ -196,7 +200,12 @@ fn a_dropped_set_is_not_evaluated_twice_on_one_state() {
     t.trial(TrialMode::Exploit, false).unwrap();
     // classifier 0: [M] at the start, the drop decision after step 1; the
     // second [M] reuses that result. Classifier 1: the two [M] formations.
-    let pos: Vec<usize> = t.population().classifiers().iter().map(|c| c.net.pos).collect();
+    let pos: Vec<usize> = t
+        .population()
+        .classifiers()
+        .iter()
+        .map(|c| c.net.pos)
+        .collect();
     assert_eq!(pos[0], 2);
 }
 
@@ -268,6 +277,41 @@ fn a_ga_deletion_never_leaves_an_empty_action_set_in_control() {
     assert_eq!(t.env().actions[..2], [0, 0]);
 }
 
+/// `bootstrap_discount = "rho"` drops the extra `exp(-phi)` of
+/// `macro_steps_to_go` from the bootstrapped target; `set_size_niche =
+/// "formed"` estimates the action-set size over [A] as formed.
+#[test]
+fn bootstrap_discount_and_set_size_niche_switches() {
+    let mut t = engine(&[(&[A0], 100.0, 0.5)], 5, 2);
+    t.params = Params {
+        t_drop: 2,
+        learn_in_exploit: true,
+        bootstrap_discount: BootstrapDiscount::Rho,
+        ..Params::default()
+    }
+    .check()
+    .unwrap();
+    t.trial(TrialMode::Exploit, false).unwrap();
+    assert!(close(t.updates[0].1, delayed_target(2, 100.0)));
+    assert!(close(t.updates[2].1, goal_target(1)));
+
+    let size = |niche| {
+        let p = Params {
+            t_drop: 20,
+            learn_in_exploit: true,
+            set_size_niche: niche,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t = engine_with(&[(&[A0], 100.0, 0.9), (&[A0, NO], 100.0, 0.1)], 3, p);
+        t.trial(TrialMode::Exploit, false).unwrap();
+        t.population().classifiers()[0].set_size
+    };
+    assert_eq!(size(Niche::Survivors), 1.0);
+    assert_eq!(size(Niche::Formed), 2.0);
+}
+
 /// Rewards before the terminal state enter the delayed target; a truncated
 /// trial ends without updating its last action set.
 #[test]
@@ -286,7 +330,10 @@ fn rewards_before_the_goal_enter_the_target_and_truncation_ends_the_trial() {
     let mut t = engine(&[(&[A0], 100.0, 0.5)], 5, 20);
     t.env.truncate_at = Some(3);
     let r = t.trial(TrialMode::Exploit, false).unwrap();
-    assert_eq!((r.macro_steps, r.agent_steps, r.reached_goal), (1, 3, false));
+    assert_eq!(
+        (r.macro_steps, r.agent_steps, r.reached_goal),
+        (1, 3, false)
+    );
     assert!(t.updates.is_empty());
 }
 

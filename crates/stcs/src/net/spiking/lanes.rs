@@ -14,7 +14,8 @@
 //! as the scalar `Lif::step`; so each network's outputs and new state are
 //! bit for bit those of [`Network::activate`]. The networks left in a queue
 //! that never filled, those with more than [`MAX_HIDDEN`] hidden neurons,
-//! tasks with more than [`MAX_INPUTS`] inputs, and a threshold or reset
+//! tasks with more than [`MAX_INPUTS`] inputs, input currents
+//! (`InputCoding::Currents`), and a threshold or reset
 //! value of `-0.0` take `activate` itself. Without persistent state
 //! (`NetParams::persist_state`) every network is reset before it is
 //! queued, as `activate` resets it.
@@ -27,7 +28,7 @@
 //! so their results are bit for bit the same; a unit test checks it.
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
-use crate::net::{Activation, NetParams, Network};
+use crate::net::{Activation, InputCoding, NetParams, Network};
 
 /// Networks per kernel call.
 pub(super) const LANES: usize = 4;
@@ -94,6 +95,7 @@ fn activate_some_with<T>(
     let one = |item: &mut T, done: &mut _| single(item, input, params, &net, done);
     let negative_zero = |x: f64| x.to_bits() == (-0.0f64).to_bits();
     if input.len() > MAX_INPUTS
+        || params.input_coding == InputCoding::Currents
         || negative_zero(params.lif_threshold)
         || negative_zero(params.lif_c)
     {

@@ -12,7 +12,9 @@
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
-use crate::lcs::{CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, Population, RewardTime};
+use crate::lcs::{
+    BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, Population, RewardTime,
+};
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
@@ -171,6 +173,14 @@ struct Scratch {
     /// \[A\]-1 as formed.
     prev_formed: Vec<usize>,
     keep: Vec<usize>,
+    /// Members of \[A\] that already processed the current state inside the
+    /// drop decision: when the cycle ends there, the next \[M\] reuses their
+    /// result instead of stepping their networks a second time on it.
+    evaluated: Vec<usize>,
+    /// Per classifier: in `evaluated` (sized on use).
+    mark: Vec<bool>,
+    /// The classifiers not in `evaluated`.
+    rest: Vec<usize>,
     pa: Vec<PaEntry>,
     /// The prediction array over \[A\] when its members disagree.
     pa_a: Vec<PaEntry>,
@@ -316,14 +326,24 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         };
         sc.prev.clear();
         sc.prev_formed.clear();
+        sc.evaluated.clear();
         // [A]-1's agent steps and discounted external reward, once there is one.
         let mut prev = None;
         while report.macro_steps < self.params.max_macro_steps {
             let max_p = self.form_match_set(learn, explore, sc, &mut report)?;
+            // As in XCS: the action is chosen and [A] formed from [M] and its
+            // prediction array as formed, before [A]-1's update and GA.
+            let mut action = self.form_action_set(explore, sc, &mut report);
             if let (Some((ti, r)), true) = (prev, learn) {
                 self.update_previous(ti, r, max_p, explore, sc, &mut report);
+                if sc.a.is_empty() && !sc.m.is_empty() {
+                    // The GA deleted every member of [A]: choose again from
+                    // what is left of [M], so that an empty set never
+                    // controls the agent.
+                    self.prediction_array(&sc.m, &sc.s, &mut sc.pa);
+                    action = self.form_action_set(explore, sc, &mut report);
+                }
             }
-            let action = self.form_action_set(explore, sc, &mut report);
             match self.drop_cycle(action, learn, explore, sc, &mut report) {
                 CycleEnd::Goal | CycleEnd::Truncated => return Ok(report),
                 CycleEnd::Dropped {
@@ -351,7 +371,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         sc: &mut Scratch,
         report: &mut TrialReport,
     ) -> Result<Option<f64>, TcsError> {
-        self.match_set(&sc.s, &mut sc.m);
+        self.match_set_reusing(&sc.s, &mut sc.m, &sc.evaluated, &mut sc.mark, &mut sc.rest);
+        sc.evaluated.clear();
         if explore {
             let (failed, created) =
                 self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
@@ -385,15 +406,21 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         report: &mut TrialReport,
     ) {
         let p = &self.params;
-        let macro_discount = match p.reward_time {
-            RewardTime::MacroStepsToGo => (-p.phi).exp(),
+        let macro_discount = match (p.reward_time, p.bootstrap_discount) {
+            (RewardTime::MacroStepsToGo, BootstrapDiscount::PhiAndRho) => (-p.phi).exp(),
             _ => 1.0,
         };
         let target =
             reward + macro_discount * (-p.rho * prev_ti as f64).exp() * max_p.unwrap_or(0.0);
         self.update_set(&sc.prev, &sc.prev_formed, &sc.s_prev, target);
         if explore {
-            let mut live = [&mut sc.m, &mut sc.prev, &mut sc.prev_formed];
+            let mut live = [
+                &mut sc.m,
+                &mut sc.prev,
+                &mut sc.prev_formed,
+                &mut sc.a,
+                &mut sc.a_formed,
+            ];
             report.ga_events += usize::from(self.run_ga_in(1, 2, &mut live));
         }
     }
@@ -441,6 +468,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         loop {
             let out = self.env.step(action, &mut self.rng, &mut sc.obs);
             reward += out.reward;
+            sc.evaluated.clear();
             report.agent_steps += 1;
             ti += 1;
             if learn && self.params.ga_clock == GaClock::AgentSteps {
@@ -545,6 +573,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             return None;
         }
         self.evaluate(&sc.a, &sc.s);
+        sc.evaluated.clear();
+        sc.evaluated.extend_from_slice(&sc.a);
         let cls = self.pop.classifiers();
         let n_match = sc.a.iter().filter(|&&i| cls[i].act.is_some()).count();
         if n_match == 0 {
@@ -590,8 +620,43 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// Every classifier processes `s`; `m` receives those that match and
     /// advocate an action.
     fn match_set(&mut self, s: &[f64], m: &mut Vec<usize>) {
+        self.match_set_reusing(s, m, &[], &mut Vec::new(), &mut Vec::new());
+    }
+
+    /// [`Self::match_set`], except that the classifiers in `done` have
+    /// already processed `s` at this agent step (members of a dropped \[A\]):
+    /// their result is reused, so every classifier's network steps once per
+    /// agent step. `mark` and `rest` are scratch buffers.
+    fn match_set_reusing(
+        &mut self,
+        s: &[f64],
+        m: &mut Vec<usize>,
+        done: &[usize],
+        mark: &mut Vec<bool>,
+        rest: &mut Vec<usize>,
+    ) {
         let netp = self.params.net;
         let env = &self.env;
+        if !done.is_empty() {
+            let n = self.pop.classifiers().len();
+            mark.clear();
+            mark.resize(n, false);
+            for &i in done {
+                mark[i] = true;
+            }
+            rest.clear();
+            rest.extend((0..n).filter(|&i| !mark[i]));
+            N::activate_set(
+                self.pop.classifiers_mut(),
+                rest,
+                s,
+                &netp,
+                |c| &mut c.net,
+                |c, a| c.act = a.advocated(|a| env.decode(a)),
+            );
+            self.collect_matching(m);
+            return;
+        }
         let eval = |cls: &mut [Classifier<N>]| {
             N::activate_all(
                 cls,
@@ -607,6 +672,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         } else {
             eval(cls);
         }
+        self.collect_matching(m);
+    }
+
+    /// `m` receives the classifiers whose last activation matched and
+    /// advocated an action.
+    fn collect_matching(&self, m: &mut Vec<usize>) {
         m.clear();
         m.extend(
             self.pop
@@ -794,7 +865,14 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         self.updates.push((set.to_vec(), target));
         let p = &self.params;
         let cls = self.pop.classifiers_mut();
-        let set_num: f64 = set.iter().map(|&i| f64::from(cls[i].numerosity)).sum();
+        let size_niche = match p.set_size_niche {
+            Niche::Formed => formed,
+            Niche::Survivors => set,
+        };
+        let set_num: f64 = size_niche
+            .iter()
+            .map(|&i| f64::from(cls[i].numerosity))
+            .sum();
         for &i in set {
             let c = &mut cls[i];
             c.experience += 1;
@@ -807,8 +885,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             Niche::Formed => formed,
             Niche::Survivors => set,
         };
+        // Members of the formed niche that were never updated have no error
+        // estimate yet (error 0 would make them perfectly accurate and swamp
+        // the sum): only experienced classifiers count, as in XCS, where
+        // every member of the updated set has just been updated.
         let acc_sum: f64 = niche
             .iter()
+            .filter(|&&i| cls[i].experience > 0)
             .map(|&i| accuracy(cls[i].error, p.eps0, p.alpha, p.nu) * f64::from(cls[i].numerosity))
             .sum();
         for &i in set {

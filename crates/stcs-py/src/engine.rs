@@ -2,10 +2,10 @@
 //! task or a Python environment.
 //!
 //! The engine seed is `stcs::rng::repeat_seed(seed, repeat)`, as for repeat
-//! `repeat` of `stcs run` with master seed `seed`; [`PyEngine::run`] runs
+//! `repeat` of `stcs run` with master seed `seed`; `Engine.run` runs
 //! the same explore / exploit / static schedule ([`Repeat`]), so
 //! `Engine(cfg).run()` gives the metrics of `repeat-0/metrics.csv`.
-//! [`PyEngine::save`] writes a file in the format of the CLI's
+//! `Engine.save` writes a file in the format of the CLI's
 //! `checkpoint.json` ([`runner::Checkpoint`]), with the config beside it.
 
 use crate::config::PyConfig;

@@ -245,6 +245,15 @@ struct Extra {
 ///   observation space is unbounded; `n_actions`: for an object without
 ///   `action_space`; `decode`: four actions (or `None`) for the action-bit
 ///   pairs 00, 01, 10, 11; `names`: names of the observed variables.
+///
+/// A Python environment maps onto the trial loop so: `reset(seed=s)` at
+/// every trial start with `s` from the engine's generator (runs replay);
+/// `step` rewards are summed per macro step into the targets;
+/// `terminated` ends the trial at a terminal state (terminal update),
+/// `truncated` ends it with no update. `engine.eps0` is absolute (the
+/// default 10 suits a reward of 1000): set it to about 1 % of the largest
+/// reward, e.g. 1 for CartPole-v1 or MountainCar-v0. More in
+/// docs/PYTHON.md.
 #[pyclass(name = "Engine", module = "stcs")]
 pub struct PyEngine {
     inner: Box<dyn DynEngine>,

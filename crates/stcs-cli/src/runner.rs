@@ -45,6 +45,11 @@ pub struct RepeatResult {
     pub stability_trial: Option<u64>,
     /// Trial at which exploit macro steps first came within 5% of the optimum.
     pub optimum_trial: Option<u64>,
+    /// Wall time per phase of the trial loop, in seconds, over the trials
+    /// run since the repeat was last started or resumed (timing, like
+    /// `elapsed_s`: not part of the result's bit-identity).
+    #[serde(default)]
+    pub phase_seconds: Option<stcs::tcs::PhaseTimes>,
 }
 
 /// What to run.
@@ -303,6 +308,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         final_row: progress.rows.last().copied(),
         stability_trial: progress.stability_trial,
         optimum_trial: progress.optimum_trial,
+        phase_seconds: Some(engine.phase_times()),
     };
     let json = serde_json::to_string_pretty(&result).context("cannot serialize the result")?;
     write_atomic(&dir.join("result.json"), json.as_bytes())?;

@@ -3,7 +3,7 @@
 use crate::env::{Environment, Optimum};
 use crate::lcs::PopulationSummary;
 use crate::net::Network;
-use crate::tcs::{Tcs, TcsError, TrialMode};
+use crate::tcs::{PhaseTimes, Tcs, TcsError, TrialMode};
 use serde::{Deserialize, Serialize};
 
 /// What one trial produced, as the experiment loop needs it.
@@ -37,6 +37,12 @@ pub trait Engine {
 
     /// Population statistics now.
     fn summary(&self) -> PopulationSummary;
+
+    /// Wall time per phase of the trial loop so far (zeros if the engine
+    /// does not measure it).
+    fn phase_times(&self) -> PhaseTimes {
+        PhaseTimes::default()
+    }
 }
 
 impl<N: Network, E: Environment> Engine for Tcs<N, E> {
@@ -55,6 +61,10 @@ impl<N: Network, E: Environment> Engine for Tcs<N, E> {
 
     fn has_static_start(&self) -> bool {
         has_static_start(self.env())
+    }
+
+    fn phase_times(&self) -> PhaseTimes {
+        Tcs::phase_times(self)
     }
 
     fn summary(&self) -> PopulationSummary {

@@ -20,6 +20,63 @@ use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// Wall time spent in each phase of the trial loop, in seconds, summed
+/// over the trials an engine has run. Measurement only: nothing in the
+/// loop reads it, so results do not depend on it.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct PhaseTimes {
+    /// \[M\] formation: every classifier processing the state.
+    pub match_set: f64,
+    /// Covering: random networks drawn until one advocates a missing action.
+    pub covering: f64,
+    /// \[A\] evaluation in the drop-decision cycle.
+    pub action_set: f64,
+    /// Prediction, error, set-size and fitness updates.
+    pub update: f64,
+    /// The GA: selection, offspring, mutation, GA subsumption, insertion.
+    pub ga: f64,
+    /// Deletion (after covering and after the GA).
+    pub deletion: f64,
+    /// The environment's steps and resets.
+    pub environment: f64,
+}
+
+impl PhaseTimes {
+    /// The sum of every phase.
+    pub fn total(&self) -> f64 {
+        self.match_set
+            + self.covering
+            + self.action_set
+            + self.update
+            + self.ga
+            + self.deletion
+            + self.environment
+    }
+}
+
+impl std::ops::Add for PhaseTimes {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self {
+            match_set: self.match_set + o.match_set,
+            covering: self.covering + o.covering,
+            action_set: self.action_set + o.action_set,
+            update: self.update + o.update,
+            ga: self.ga + o.ga,
+            deletion: self.deletion + o.deletion,
+            environment: self.environment + o.environment,
+        }
+    }
+}
+
+/// Seconds since `t0`.
+#[inline]
+fn since(t0: Instant) -> f64 {
+    t0.elapsed().as_secs_f64()
+}
 
 /// The kind of trial.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -196,6 +253,7 @@ pub struct Tcs<N: Network, E: Environment> {
     time: f64,
     probes: Vec<Vec<f64>>,
     scratch: Scratch,
+    times: PhaseTimes,
     /// Every update made: (set, target), for the branch tests.
     #[cfg(test)]
     updates: Vec<(Vec<usize>, f64)>,
@@ -233,6 +291,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             time: state.time,
             probes,
             scratch,
+            times: PhaseTimes::default(),
             #[cfg(test)]
             updates: Vec::new(),
         }
@@ -260,6 +319,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// The parameters.
     pub fn params(&self) -> &CheckedParams {
         &self.params
+    }
+
+    /// Wall time per phase over the trials this engine has run (not part
+    /// of its saved state: a resumed engine starts from zero).
+    pub fn phase_times(&self) -> PhaseTimes {
+        self.times
     }
 
     /// Form \[M\] for a state already scaled to `[0, 1]`, without covering or
@@ -304,6 +369,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         for c in self.pop.classifiers_mut() {
             c.net.reset();
         }
+        let t0 = Instant::now();
         match mode {
             TrialMode::Static => {
                 if !self.env.reset_static(&mut self.rng, &mut sc.obs) {
@@ -312,6 +378,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             }
             _ => self.env.reset(&mut self.rng, &mut sc.obs),
         }
+        self.times.environment += since(t0);
         scale_into(&sc.obs, self.env.bounds(), &mut sc.s);
         let mut report = TrialReport {
             path: record_path.then(|| {
@@ -371,11 +438,16 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         sc: &mut Scratch,
         report: &mut TrialReport,
     ) -> Result<Option<f64>, TcsError> {
+        let t0 = Instant::now();
         self.match_set_reusing(&sc.s, &mut sc.m, &sc.evaluated, &mut sc.mark, &mut sc.rest);
         sc.evaluated.clear();
+        self.times.match_set += since(t0);
         if explore {
+            let t0 = Instant::now();
+            let deletion0 = self.times.deletion;
             let (failed, created) =
                 self.cover(&mut sc.m, &sc.s, [&mut sc.prev, &mut sc.prev_formed])?;
+            self.times.covering += since(t0) - (self.times.deletion - deletion0);
             report.covering_failures += failed;
             report.covered += created;
             if sc.m.is_empty() && self.params.empty_match_set == EmptyMatchSet::Error {
@@ -466,7 +538,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         let mut ti = 0usize;
         let mut reward = 0.0;
         loop {
+            let t0 = Instant::now();
             let out = self.env.step(action, &mut self.rng, &mut sc.obs);
+            self.times.environment += since(t0);
             reward += out.reward;
             sc.evaluated.clear();
             report.agent_steps += 1;
@@ -572,7 +646,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             report.drops.no_match += 1;
             return None;
         }
+        let t0 = Instant::now();
         self.evaluate(&sc.a, &sc.s);
+        self.times.action_set += since(t0);
         sc.evaluated.clear();
         sc.evaluated.extend_from_slice(&sc.a);
         let cls = self.pop.classifiers();
@@ -759,6 +835,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             let i = self.pop.push(cl);
             m.push(i);
             created += 1;
+            let t0 = Instant::now();
             while self.pop.numerosity() > self.params.population as u64 {
                 let p = &self.params;
                 self.pop.delete_one(
@@ -768,6 +845,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                     &mut [&mut *m, &mut *o1, &mut *o2],
                 );
             }
+            self.times.deletion += since(t0);
         }
         Ok((failures, created))
     }
@@ -863,6 +941,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         }
         #[cfg(test)]
         self.updates.push((set.to_vec(), target));
+        let t0 = Instant::now();
         let p = &self.params;
         let cls = self.pop.classifiers_mut();
         let size_niche = match p.set_size_niche {
@@ -899,6 +978,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             let k = accuracy(c.error, p.eps0, p.alpha, p.nu) * f64::from(c.numerosity);
             c.fitness += p.beta * (k / acc_sum - c.fitness);
         }
+        self.times.update += since(t0);
     }
 
     /// Run the GA in `live[which]` (the surviving, updated set) if its
@@ -918,6 +998,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         {
             return false;
         }
+        let t0 = Instant::now();
         for &i in live[niche].iter() {
             self.pop.classifiers_mut()[i].ts = now;
         }
@@ -955,10 +1036,13 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 }
             }
         }
+        self.times.ga += since(t0);
+        let t0 = Instant::now();
         while self.pop.numerosity() > p.population as u64 {
             self.pop
                 .delete_one(p.theta_del, p.delta, &mut self.rng, live);
         }
+        self.times.deletion += since(t0);
         true
     }
 }

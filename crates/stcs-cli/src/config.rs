@@ -81,6 +81,22 @@ pub enum EnvConfig {
     Grid(GridWorldConfig),
     /// Light-seeking differential-drive robot (`stcs_envs::robot`).
     Robot(RobotConfig),
+    /// A user's own environment, run by a program built on this library
+    /// ([`crate::custom`]); the `stcs` binary refuses to run it.
+    Custom(CustomEnvConfig),
+}
+
+/// The config of a user's own environment (`kind = "custom"`): a name and
+/// a free table of settings that the program's
+/// [`EnvFromConfig`](crate::engine::EnvFromConfig) reads.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CustomEnvConfig {
+    /// What the program calls the environment (in error messages and reports).
+    pub name: String,
+    /// The environment's own settings, as the program defines them.
+    #[serde(default)]
+    pub settings: toml::Table,
 }
 
 impl EnvConfig {
@@ -90,6 +106,7 @@ impl EnvConfig {
             EnvConfig::MountainCar(_) => "mountain-car",
             EnvConfig::Grid(_) => "grid",
             EnvConfig::Robot(_) => "robot",
+            EnvConfig::Custom(_) => "custom",
         }
     }
 }
@@ -389,6 +406,14 @@ impl Config {
             EnvConfig::MountainCar(m) => m.validate(),
             EnvConfig::Grid(g) => g.validate(),
             EnvConfig::Robot(r) => return r.validate().map_err(robot_error),
+            EnvConfig::Custom(c) if c.name.trim().is_empty() => {
+                return Err(RangeError {
+                    key: "environment.name".into(),
+                    value: format!("{:?}", c.name),
+                    allowed: "a non-empty name".into(),
+                })
+            }
+            EnvConfig::Custom(_) => Ok(()),
         };
         env.map_err(|e| RangeError {
             key: format!("environment.{}", e.field),

@@ -36,7 +36,9 @@ pub trait RunEngine: Engine<Error = TcsError> + Send + Sized {
     fn replay(config: &Config, state: Self::State, seed: u64) -> Result<TrialReport>;
 }
 
-/// An environment built from its config table.
+/// An environment built from its config table. A user's own environment
+/// implements it by reading [`EnvConfig::Custom`]'s settings; then
+/// `Tcs<N, MyEnv>` is a [`RunEngine`] and [`crate::custom`] runs it.
 pub trait EnvFromConfig: Environment + Sized {
     /// Build it (the config is already validated).
     fn from_config(c: &EnvConfig) -> Result<Self>;
@@ -122,7 +124,8 @@ impl<N: Network, E: EnvFromConfig> RunEngine for Tcs<N, E> {
 }
 
 /// Call `$f::<Engine>($args)` (returning `anyhow::Result<_>`) with the
-/// concrete engine type for `$config`.
+/// concrete engine type for `$config`. A `custom` environment is an error:
+/// only the program that defines it can build it ([`crate::custom`]).
 #[macro_export]
 macro_rules! with_engine {
     ($config:expr, $f:ident ( $($arg:expr),* $(,)? )) => {{
@@ -138,6 +141,7 @@ macro_rules! with_engine {
             (Rp::Mlp, Ec::Grid(_)) => $f::<Tcs<Mlp, GridWorld>>($($arg),*),
             (Rp::Spiking, Ec::Robot(_)) => $f::<Tcs<Spiking, Robot>>($($arg),*),
             (Rp::Mlp, Ec::Robot(_)) => $f::<Tcs<Mlp, Robot>>($($arg),*),
+            (_, Ec::Custom(c)) => Err($crate::custom::not_builtin(c)),
         }
     }};
 }

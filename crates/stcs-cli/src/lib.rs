@@ -15,13 +15,16 @@
 //! - [`report`]: figures and Table-1-style summaries of one or two runs;
 //! - [`replay`]: learned paths from saved snapshots;
 //! - [`trace`]: an environment stepped under fixed actions;
-//! - [`args`]: the command line, as clap parses it.
+//! - [`args`]: the command line, as clap parses it;
+//! - [`custom`]: the same run directories, reports and snapshots for a
+//!   user's own environment (docs/CUSTOM_ENV.md).
 //!
 //! Every function returns `anyhow::Result`; errors are one line naming the
 //! field or file at fault.
 
 pub mod args;
 pub mod config;
+pub mod custom;
 pub mod engine;
 pub mod output;
 pub mod replay;

@@ -164,6 +164,9 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         seed: a.seed,
     };
     let config = config::load(&source, &overrides)?;
+    if let config::EnvConfig::Custom(c) = &config.environment {
+        return Err(stcs_cli::custom::not_builtin(c));
+    }
     if let Some(k) = a.repeat_index {
         if k >= config.repeats {
             bail!(

@@ -18,6 +18,7 @@ pub fn trace(a: &TraceArgs) -> Result<String> {
         }
         EnvConfig::Grid(c) => trace_env(GridWorld::new(c.clone()).map_err(|e| anyhow!("{e}"))?, a),
         EnvConfig::Robot(c) => trace_env(Robot::new(c.clone()).map_err(|e| anyhow!("{e}"))?, a),
+        EnvConfig::Custom(c) => Err(crate::custom::not_builtin(c)),
     }
 }
 

@@ -4,6 +4,7 @@ mod cli {
     pub mod bad_input;
     pub mod common;
     pub mod config;
+    pub mod custom;
     pub mod replay;
     pub mod robot;
     pub mod run;

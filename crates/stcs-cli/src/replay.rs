@@ -1,5 +1,5 @@
 //! `stcs replay`: pictures of the paths a repeat has learned, like the
-//! paper's Fig. 6.
+//! paper's Fig. 7.
 //!
 //! For each requested stage (a `repeat-<k>/snapshot-<T>.json` written when
 //! trial T completed, or the repeat's `checkpoint.json`), a fresh engine is

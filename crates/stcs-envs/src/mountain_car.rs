@@ -1,8 +1,8 @@
 //! Mountain car (Sutton 1996), the paper's Experiment 1.
 //!
 //! The dynamics are exactly Sutton's C++ `mcar_step` and Gymnasium's
-//! `MountainCar-v0`, in the same order of operations (research/PAPER_GAPS.md
-//! section 1.1):
+//! `MountainCar-v0`, in the same order of operations (docs/DEVIATIONS.md
+//! §5.1):
 //!
 //! ```text
 //! v <- v + ((a - 1) * force + cos(3 x) * (-gravity))   # the OLD position

@@ -5,6 +5,9 @@
 //! `[0, 1]` for the networks and the computed prediction. Actions are
 //! integers `0..n_actions()`; the environment decides which output bits
 //! advocate which action through [`Environment::decode`].
+//!
+//! A complete new environment, learned through the experiment loop, is the
+//! example `examples/custom_env.rs`; docs/CUSTOM_ENV.md explains each choice.
 
 use crate::net::Activation;
 use rand::Rng;

@@ -19,9 +19,12 @@
 //!
 //! The library does no file I/O and never prints.
 //!
-//! A runnable example (Spiking TCS on the grid world) is in the crate docs of
-//! `stcs-envs`, which provides the paper's tasks; the `stcs` binary
-//! (`stcs-cli`) runs whole experiments from TOML configs.
+//! Runnable examples: `examples/custom_env.rs` defines a new environment in
+//! 31 lines and learns it through [`experiment::Repeat`]
+//! (`cargo run --release -p stcs --example custom_env`; docs/CUSTOM_ENV.md);
+//! the crate docs of `stcs-envs`, which provides the paper's tasks, run
+//! Spiking TCS on the grid world. The `stcs` binary (`stcs-cli`) runs whole
+//! experiments from TOML configs.
 
 #![deny(missing_docs)]
 

@@ -1,7 +1,7 @@
 //! The Khepera I body and Webots' kinematic differential drive.
 //!
-//! Body and wheel figures come from Webots' `Khepera1.proto` (research/PAPER_GAPS.md
-//! §6.2); the update rule is Webots' `WbKinematicDifferentialWheels` (§6.3):
+//! Body and wheel figures come from Webots' `Khepera1.proto` (docs/DEVIATIONS.md
+//! §5.3); the update rule is Webots' `WbKinematicDifferentialWheels` (same section):
 //!
 //! ```text
 //! Δ = (ω_R − ω_L)·dt·r/(2·axle);  v = r·(ω_L + ω_R)/2

@@ -4,8 +4,8 @@
 //! arena `[-1, 1]²` with a central square box, seeking a 15 W point light
 //! 1 m above the `(1, 1)` corner. It starts at random with `x + y < −1.5` and
 //! is rewarded 1000 once its centre has `x + y > 1.6`. The sources of every
-//! number are in research/PAPER_GAPS.md §6; the choices the paper leaves open
-//! are listed in docs/ROBOT.md.
+//! number are in docs/DEVIATIONS.md §5.3; the choices the paper leaves open
+//! are in its §4 and in docs/ROBOT.md.
 //!
 //! **Step** (64 ms, [`RobotConfig::substeps`] kinematic substeps): the
 //! action's wheel speeds (forward `(10, 10)`, left `(5, 10)`, right
@@ -59,7 +59,7 @@ use stcs::net::Activation;
 use world::World;
 
 /// Parameters of the robot task. Defaults are the paper's task with the
-/// Webots figures of PAPER_GAPS §6 and the calibrated box.
+/// Webots figures of docs/DEVIATIONS.md §5.3 and the calibrated box.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotConfig {

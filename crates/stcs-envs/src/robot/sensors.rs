@@ -1,6 +1,6 @@
 //! Khepera I infra-red and light sensors 0, 2 and 5 with Webots' models.
 //!
-//! - **IR** (research/PAPER_GAPS.md §6.2/6.3): one ray along the sensor's
+//! - **IR** (docs/DEVIATIONS.md §5.3): one ray along the sensor's
 //!   axis against the walls and the box (white, reflection factor 1); lookup
 //!   table `[0 1023, 0.05 0]`, linear, clamped.
 //! - **Light**: Webots' `PointLight` irradiance `E = att·I·max(0, N·L)` with
@@ -42,7 +42,7 @@ pub struct SensorPose {
 }
 
 /// Khepera I sensors 0 (left, +85°), 2 (front, 0°) and 5 (right, −85°), from
-/// Webots' `Khepera1.proto` (PAPER_GAPS §6.2).
+/// Webots' `Khepera1.proto` (docs/DEVIATIONS.md §5.3).
 pub const SENSOR_POSES: [SensorPose; 3] = [
     SensorPose {
         forward: 0.0120,
@@ -166,8 +166,8 @@ mod tests {
     }
 
     #[test]
-    fn irradiance_matches_paper_gaps_figures() {
-        // PAPER_GAPS §6.3: facing the light, E ≈ 0.137 at (−0.9, −0.9).
+    fn irradiance_matches_the_webots_light_model() {
+        // 15 cos(phi) / (4 pi d^2) facing the light: E ≈ 0.137 at (−0.9, −0.9).
         let front = SENSOR_POSES[1];
         let heading = std::f64::consts::FRAC_PI_4;
         // Place the sensor (not the centre) near (−0.9, −0.9).

@@ -9,7 +9,7 @@ use std::fmt;
 ///
 /// The paper says "the total number of agent steps taken in the trial"; taken
 /// literally with `phi = 0.45`, the reward underflows on every task but the
-/// coarse grid (PAPER_GAPS.md §4.3). Counting the trial's macro steps so far
+/// coarse grid (docs/DEVIATIONS.md §1.1). Counting the trial's macro steps so far
 /// keeps the scale but makes the terminal target depend on the whole trial's
 /// history (not Markov): once trials get long the reward vanishes, every
 /// prediction decays to 0, all classifiers look accurate and learning
@@ -117,8 +117,11 @@ pub struct Params {
     pub alpha: f64,
     /// `nu`: accuracy exponent (Wilson 2001: 5).
     pub nu: f64,
-    /// `eps0`: error below which a classifier is accurate (1% of the maximum
-    /// reward 1000: 10).
+    /// `eps0`: error below which a classifier is accurate. Absolute, in
+    /// reward units: set it to about 1 % of the largest reward an environment
+    /// pays (XCS's rule; 10 for the paper's reward of 1000, the default). With
+    /// a reward of 1 and `eps0 = 10` every classifier counts as accurate
+    /// (docs/CUSTOM_ENV.md).
     pub eps0: f64,
     /// `eta`: learning rate of the computed prediction (paper: 0.2).
     pub eta: f64,

@@ -3,10 +3,10 @@
 //! metrics column the code has, and every command of README.md and
 //! docs/GUIDE.md that finishes in seconds runs and succeeds.
 
+use stcs_cli::config::{load, Overrides, Source, PRESETS};
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use stcs_cli::config::{load, Overrides, Source, PRESETS};
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -71,8 +71,7 @@ fn every_relative_link_resolves() {
     for file in markdown_files() {
         let text = std::fs::read_to_string(&file).unwrap();
         for target in link_targets(&text) {
-            if target.contains("://") || target.starts_with("mailto:") || target.starts_with('#')
-            {
+            if target.contains("://") || target.starts_with("mailto:") || target.starts_with('#') {
                 continue;
             }
             let path = target.split('#').next().unwrap();
@@ -187,7 +186,8 @@ fn the_guide_has_a_section_per_subcommand() {
 }
 
 /// The `stcs` commands inside the fenced code blocks of a markdown text
-/// (`cargo run --release -p stcs-cli --` counts as `stcs`), comments and
+/// (`cargo run --release -p stcs-cli --` and `target/release/stcs` count as
+/// `stcs`), comments and
 /// line continuations removed, split into words.
 fn commands(text: &str) -> Vec<Vec<String>> {
     let mut out = Vec::new();
@@ -211,6 +211,7 @@ fn commands(text: &str) -> Vec<Vec<String>> {
         let full = full.trim();
         let rest = full
             .strip_prefix("cargo run --release -p stcs-cli -- ")
+            .or_else(|| full.strip_prefix("target/release/stcs "))
             .or_else(|| full.strip_prefix("stcs "));
         if let Some(rest) = rest {
             out.push(
@@ -230,9 +231,7 @@ fn is_quick(words: &[String], dir: &Path) -> bool {
     match words.first().map(String::as_str) {
         Some("presets" | "show-config" | "optimal" | "trace" | "--help") => true,
         Some("run") => words.get(1).is_some_and(|p| p == "smoke"),
-        Some("report" | "replay" | "resume") => {
-            words.get(1).is_some_and(|d| dir.join(d).is_dir())
-        }
+        Some("report" | "replay" | "resume") => words.get(1).is_some_and(|d| dir.join(d).is_dir()),
         _ => false,
     }
 }
@@ -277,7 +276,10 @@ fn run_page(rel: &str) -> Vec<String> {
 fn the_readme_quickstart_runs() {
     let ran = run_page("README.md");
     for c in ["run", "report", "replay"] {
-        assert!(ran.iter().any(|r| r == c), "README.md ran no `{c}`: {ran:?}");
+        assert!(
+            ran.iter().any(|r| r == c),
+            "README.md ran no `{c}`: {ran:?}"
+        );
     }
 }
 

@@ -7,7 +7,7 @@
 //! snapshots, populations, `summary.json`) in four steps:
 //!
 //! 1. implement [`EnvFromConfig`](crate::engine::EnvFromConfig) for the
-//!    environment, reading [`EnvConfig::Custom`]'s `settings` table;
+//!    environment, reading [`EnvConfig::Custom`](crate::config::EnvConfig::Custom)'s `settings` table;
 //! 2. build a [`Config`] whose `environment` is `kind = "custom"` (for
 //!    example with [`config::from_table`](crate::config::from_table));
 //! 3. call [`run`] (and [`resume`] to continue) with the engine type

@@ -299,3 +299,38 @@ fn the_guides_quick_commands_run() {
         assert!(ran.iter().any(|r| r == c), "GUIDE.md ran no `{c}`: {ran:?}");
     }
 }
+
+/// Every `mean ± sd` of the README's summary table is in the claim table of
+/// docs/RESULTS.md, so the two stay in step.
+#[test]
+fn the_readme_summary_quotes_the_claim_table() {
+    let readme = read("README.md");
+    let results = read("docs/RESULTS.md");
+    let table: Vec<&str> = readme
+        .lines()
+        .skip_while(|l| !l.starts_with("## Does it reproduce"))
+        .skip(1)
+        .take_while(|l| !l.starts_with("## "))
+        .filter(|l| l.starts_with('|'))
+        .collect();
+    assert!(table.len() >= 6, "no summary table in README.md");
+    let mut quoted = 0;
+    for line in table {
+        let words: Vec<&str> = line.split_whitespace().collect();
+        for (i, w) in words.iter().enumerate() {
+            if *w == "±" && i > 0 && i + 1 < words.len() {
+                let pair = format!(
+                    "{} ± {}",
+                    words[i - 1],
+                    words[i + 1].trim_end_matches([',', ';', ')'])
+                );
+                assert!(
+                    results.contains(&pair),
+                    "README.md quotes `{pair}`, which docs/RESULTS.md does not have"
+                );
+                quoted += 1;
+            }
+        }
+    }
+    assert!(quoted >= 4, "only {quoted} values in the README's table");
+}

@@ -32,6 +32,10 @@ pub enum Command {
     /// Draw the path of one exploit trial at each saved stage of a repeat
     /// (robot or grid world), as SVG and PNG.
     Replay(ReplayArgs),
+    /// Write Slurm job-array scripts for a preset, a config file or the
+    /// whole paper: one array task per repeat, requeued on preemption or
+    /// time limit, then a report job (see docs/SLURM.md).
+    Slurm(SlurmArgs),
 }
 
 /// Settings of a run that the command line may override.
@@ -75,6 +79,11 @@ pub struct RunArgs {
     /// interrupted (checkpoint written, `resume` continues).
     #[arg(long, hide = true)]
     pub stop_after_trials: Option<u64>,
+    /// With --repeat-index on a directory where the repeat has a
+    /// checkpoint: continue it even if config.toml was edited since the
+    /// checkpoint was written.
+    #[arg(long)]
+    pub accept_config_change: bool,
 }
 
 /// `stcs resume`.
@@ -92,6 +101,10 @@ pub struct ResumeArgs {
     /// Plain log lines instead of progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// Continue even if config.toml was edited after the checkpoints were
+    /// written (the edited config applies from the checkpoint on).
+    #[arg(long)]
+    pub accept_config_change: bool,
 }
 
 /// `stcs report`.
@@ -101,6 +114,58 @@ pub struct ReportArgs {
     pub dir: PathBuf,
     /// A second run directory to compare against.
     pub other: Option<PathBuf>,
+    /// Merge more repeats of DIR's run from elsewhere: run directories
+    /// (all their repeats) or single `repeat-<k>` directories. Their
+    /// configs must equal DIR's; every repeat must then be present once.
+    #[arg(long, value_name = "PATH", num_args = 1..)]
+    pub also: Vec<PathBuf>,
+}
+
+/// `stcs slurm`.
+#[derive(Debug, Args)]
+pub struct SlurmArgs {
+    /// A preset name, a config file, or `paper` (every paper preset).
+    pub config: String,
+    /// The run directory (for `paper`: the directory of one run directory
+    /// per preset). Created, with the config written into it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Slurm partition (`#SBATCH --partition`).
+    #[arg(long)]
+    pub partition: Option<String>,
+    /// Time limit of each array task (`#SBATCH --time`, e.g. `4:00:00` or
+    /// `1-00:00:00`); a task that reaches it checkpoints and is requeued.
+    #[arg(long)]
+    pub time: Option<String>,
+    /// CPUs per array task (one repeat each), also its `--threads`.
+    #[arg(long, default_value_t = 1)]
+    pub cpus: u32,
+    /// Seconds before the time limit at which a task is told to checkpoint
+    /// and requeue itself (`#SBATCH --signal=B:USR1@<grace>`).
+    #[arg(long, default_value_t = 300)]
+    pub grace: u32,
+    /// Override a config key (as `stcs run --set`; for `paper`, in every preset).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Number of repeats (the array size).
+    #[arg(long)]
+    pub repeats: Option<u64>,
+    /// Trials per repeat.
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// Master seed.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Another `#SBATCH` option for every job, e.g. `--account=lab`
+    /// (repeatable).
+    #[arg(long = "sbatch", value_name = "OPTION", allow_hyphen_values = true)]
+    pub sbatch: Vec<String>,
+    /// The `stcs` binary the jobs run (default: this one).
+    #[arg(long, value_name = "PATH")]
+    pub stcs: Option<PathBuf>,
+    /// Submit the jobs now (runs the written `submit.sh`).
+    #[arg(long)]
+    pub submit: bool,
 }
 
 /// `stcs trace`.

@@ -448,6 +448,47 @@ pub fn load_run_config(dir: &Path) -> Result<(Config, PathBuf)> {
     Ok((config, path))
 }
 
+/// A config's TOML text as the full table of its resolved config: the
+/// text is read as a config (missing keys take their defaults) and printed
+/// again; text that no longer reads as a config is taken as it stands.
+pub fn resolved_table(text: &str) -> Result<toml::Table> {
+    let raw: toml::Table =
+        toml::from_str(text).map_err(|e| anyhow!("malformed TOML: {}", e.message().trim()))?;
+    match from_table(raw.clone()).and_then(|c| c.to_toml()) {
+        Ok(t) => toml::from_str(&t).context("cannot re-read the resolved config"),
+        Err(_) => Ok(raw),
+    }
+}
+
+/// The dotted keys whose values differ between two config tables (a key
+/// present in only one counts), sorted.
+pub fn changed_keys(a: &toml::Table, b: &toml::Table) -> Vec<String> {
+    fn walk(a: &toml::Table, b: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+        let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+        for k in keys {
+            let path = format!("{prefix}{k}");
+            match (a.get(k), b.get(k)) {
+                (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                    walk(x, y, &format!("{path}."), out)
+                }
+                (x, y) if x == y => {}
+                _ => out.push(path),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(a, b, "", &mut out);
+    out
+}
+
+/// The keys by which two configs differ (see [`changed_keys`]).
+pub fn config_diff(a: &Config, b: &Config) -> Result<Vec<String>> {
+    Ok(changed_keys(
+        &toml::from_str(&a.to_toml()?).context("cannot re-read a config")?,
+        &toml::from_str(&b.to_toml()?).context("cannot re-read a config")?,
+    ))
+}
+
 /// An environment config from its kind and `key=value` settings (for `stcs trace`).
 pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
     let mut tree = toml::Table::new();
@@ -505,6 +546,30 @@ mod tests {
         let c = load(&Source::resolve("robot").unwrap(), &o).unwrap();
         assert_eq!(c.engine.init.hidden, 3);
         assert_eq!(c.representation, Representation::Mlp);
+    }
+
+    #[test]
+    fn changed_keys_name_nested_and_missing_keys() {
+        let c = load(&Source::resolve("smoke").unwrap(), &Overrides::default()).unwrap();
+        let mut d = c.clone();
+        d.seed += 1;
+        d.engine.population += 1;
+        assert_eq!(config_diff(&c, &c).unwrap(), Vec::<String>::new());
+        assert_eq!(config_diff(&c, &d).unwrap(), ["engine.population", "seed"]);
+        // A record that omits a key with a default reads as that default.
+        let text = c.to_toml().unwrap().replace("metrics_interval = 25\n", "");
+        let full = toml::from_str(&c.to_toml().unwrap()).unwrap();
+        assert_eq!(
+            changed_keys(&resolved_table(&text).unwrap(), &full),
+            ["metrics_interval"]
+        );
+        let mut e = c.clone();
+        e.metrics_interval = 50;
+        let e = toml::from_str(&e.to_toml().unwrap()).unwrap();
+        assert_eq!(
+            changed_keys(&resolved_table(&text).unwrap(), &e),
+            Vec::<String>::new()
+        );
     }
 
     #[test]

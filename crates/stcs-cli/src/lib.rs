@@ -15,6 +15,7 @@
 //! - [`report`]: figures and Table-1-style summaries of one or two runs;
 //! - [`replay`]: learned paths from saved snapshots;
 //! - [`trace`]: an environment stepped under fixed actions;
+//! - [`slurm`]: sbatch job-array scripts for a run or the whole paper;
 //! - [`args`]: the command line, as clap parses it.
 //!
 //! Every function returns `anyhow::Result`; errors are one line naming the
@@ -27,6 +28,7 @@ pub mod output;
 pub mod replay;
 pub mod report;
 pub mod runner;
+pub mod slurm;
 pub mod trace;
 
 /// The engine library, re-exported so that [`with_engine!`] and user code

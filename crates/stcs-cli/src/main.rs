@@ -3,13 +3,15 @@
 //!
 //! A thin binary over the `stcs_cli` library (and through it `stcs` and
 //! `stcs-envs`): every error is printed once, on one line, and the process
-//! exits non-zero.
+//! exits non-zero: 1 on failure; 128 + the signal number (130 for SIGINT,
+//! 143 for SIGTERM) when a run was stopped by a signal after writing its
+//! checkpoints (see `stcs_cli::runner`).
 
 use anyhow::{bail, Context, Result};
 use args::{Cli, Command, ConfigArgs, RunArgs};
 use clap::Parser;
 use config::{Overrides, Source};
-use stcs_cli::{args, config, engine, output, replay, report, runner, trace, with_engine};
+use stcs_cli::{args, config, engine, output, replay, report, runner, slurm, trace, with_engine};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -19,7 +21,10 @@ fn main() -> ExitCode {
         Err(e) => {
             let msg = format!("{e:#}").replace('\n', " ");
             eprintln!("error: {msg}");
-            ExitCode::FAILURE
+            match e.downcast_ref::<runner::Stopped>() {
+                Some(stopped) => ExitCode::from(stopped.exit_code()),
+                None => ExitCode::FAILURE,
+            }
         }
     }
 }
@@ -69,13 +74,31 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 quiet: a.quiet,
                 stop_after: None,
                 optimum: None,
+                accept_config_change: a.accept_config_change,
             };
             start(&plan)?;
             eprintln!("finished: {}", a.dir.display());
         }
         Command::Report(a) => {
-            let out = report::report(&a.dir, a.other.as_deref())?;
+            let out = report::report_merged(&a.dir, &a.also, a.other.as_deref())?;
             eprintln!("report written to {}", out.display());
+        }
+        Command::Slurm(a) => {
+            let w = slurm::write(&a)?;
+            for job in &w.arrays {
+                println!(
+                    "wrote {} ({} tasks, run directory {})",
+                    job.script.display(),
+                    job.tasks,
+                    job.run_dir.display()
+                );
+            }
+            println!("wrote {}", w.report.display());
+            if a.submit {
+                print!("{}", slurm::submit(&w)?);
+            } else {
+                print!("{}", slurm::instructions(&w));
+            }
         }
         Command::Trace(a) => print!("{}", trace::trace(&a)?),
         Command::Replay(a) => {
@@ -144,8 +167,7 @@ fn load(a: &ConfigArgs, mut o: Overrides) -> Result<config::Config> {
 }
 
 fn start(plan: &runner::Plan) -> Result<()> {
-    ctrlc::set_handler(|| runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed))
-        .context("cannot install the Ctrl-C handler")?;
+    runner::install_signal_handlers()?;
     with_engine!(plan.config, execute_plan(plan))
 }
 
@@ -187,11 +209,12 @@ fn run_cmd(a: RunArgs) -> Result<()> {
                 dir.display()
             );
         }
-        let existing = std::fs::read_to_string(&config_path).ok();
-        match (&existing, a.repeat_index) {
-            (Some(t), Some(_)) if *t == text => {}
-            (Some(_), Some(_)) => bail!("{} holds a run with a different config", dir.display()),
-            (None, _) if is_empty_dir(&dir) => {}
+        let has_config = config_path.exists();
+        match (has_config, a.repeat_index) {
+            (true, Some(_)) => {}
+            // Another array task may be creating config.toml right now.
+            (false, Some(_)) if only_temp_files(&dir) => {}
+            (false, _) if is_empty_dir(&dir) => {}
             _ => bail!(
                 "output directory {} already exists (use `stcs resume` to continue a run)",
                 dir.display()
@@ -199,7 +222,21 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         }
     }
     output::create_dir(&dir)?;
-    output::write_atomic(&config_path, text.as_bytes())?;
+    // Written once (concurrent array tasks: exactly one creates it);
+    // otherwise it must hold this config.
+    if let Some(existing) = output::write_once(&config_path, text.as_bytes())? {
+        if existing != text {
+            let (old, _) = config::load_run_config(&dir)?;
+            let keys = config::config_diff(&old, &config)?;
+            if !keys.is_empty() {
+                bail!(
+                    "{} holds a run with a different config (changed: {})",
+                    dir.display(),
+                    keys.join(", ")
+                );
+            }
+        }
+    }
     let plan = runner::Plan {
         dir: dir.clone(),
         repeats: match a.repeat_index {
@@ -211,6 +248,7 @@ fn run_cmd(a: RunArgs) -> Result<()> {
         quiet: a.quiet,
         stop_after: a.stop_after_trials,
         optimum: None,
+        accept_config_change: a.accept_config_change,
     };
     start(&plan)?;
     eprintln!("finished: {}", dir.display());
@@ -223,6 +261,18 @@ fn check_threads(threads: Option<usize>) -> Result<()> {
         bail!("--threads 0 is out of range: must be at least 1");
     }
     Ok(())
+}
+
+/// Whether `dir` holds nothing but hidden temporary files (`.<name>.*.tmp`).
+fn only_temp_files(dir: &std::path::Path) -> bool {
+    std::fs::read_dir(dir)
+        .map(|d| {
+            d.filter_map(|e| e.ok()).all(|e| {
+                let n = e.file_name().to_string_lossy().into_owned();
+                n.starts_with('.') && n.ends_with(".tmp")
+            })
+        })
+        .unwrap_or(false)
 }
 
 fn is_empty_dir(dir: &std::path::Path) -> bool {

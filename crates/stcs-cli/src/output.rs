@@ -6,9 +6,53 @@ use std::fs;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-/// Write `bytes` to `path` atomically: a temporary file in the same
-/// directory, flushed, then renamed over `path`.
+/// Write `bytes` to `path` atomically: a temporary file with a unique
+/// random name in the same directory, flushed, then renamed over `path`.
+/// Concurrent writers (threads, processes, or array tasks on other nodes
+/// sharing the directory) never share a temporary file; each rename is
+/// atomic, so a reader sees a whole old or a whole new file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = temp_beside(path).with_context(|| format!("cannot write {}", path.display()))?;
+    (|| {
+        let mut f = tmp.as_file();
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        tmp.persist(path).map_err(|e| e.error)?;
+        Ok::<_, std::io::Error>(())
+    })()
+    .with_context(|| format!("cannot write {}", path.display()))
+}
+
+/// Create `path` with `bytes` if it does not exist, atomically and without
+/// ever replacing it: of several concurrent writers exactly one creates the
+/// file, whole. Returns `None` if this call created it, or the text found
+/// at `path` if it already existed (the caller compares).
+pub fn write_once(path: &Path, bytes: &[u8]) -> Result<Option<String>> {
+    let existing = || {
+        fs::read_to_string(path)
+            .map(Some)
+            .with_context(|| format!("cannot read {}", path.display()))
+    };
+    if path.exists() {
+        return existing();
+    }
+    let tmp = temp_beside(path).with_context(|| format!("cannot write {}", path.display()))?;
+    let written = (|| {
+        let mut f = tmp.as_file();
+        f.write_all(bytes)?;
+        f.sync_all()
+    })();
+    written.with_context(|| format!("cannot write {}", path.display()))?;
+    match tmp.persist_noclobber(path) {
+        Ok(_) => Ok(None),
+        Err(e) if e.error.kind() == std::io::ErrorKind::AlreadyExists => existing(),
+        Err(e) => Err(e.error).with_context(|| format!("cannot write {}", path.display())),
+    }
+}
+
+/// A new, uniquely named hidden temporary file in `path`'s directory
+/// (`.<name>.<random>.tmp`; removed if dropped before it is persisted).
+fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
     let dir = path
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
@@ -16,21 +60,10 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     let name = path
         .file_name()
         .ok_or_else(|| anyhow!("{} is not a file path", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| {
-        let mut f = fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = fs::remove_file(&tmp);
-    }
-    result.with_context(|| format!("cannot write {}", path.display()))
+    Ok(tempfile::Builder::new()
+        .prefix(&format!(".{}.", name.to_string_lossy()))
+        .suffix(".tmp")
+        .tempfile_in(dir)?)
 }
 
 /// Create a directory (and parents), failing clearly if a file is in the way.
@@ -161,6 +194,57 @@ pub fn utc_timestamp(secs: u64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Many threads writing one file: every read sees one whole version,
+    /// and no temporary file is left behind.
+    #[test]
+    fn concurrent_atomic_writes_never_tear() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("summary.json");
+        std::thread::scope(|s| {
+            for t in 0..8u8 {
+                let path = &path;
+                s.spawn(move || {
+                    for _ in 0..50 {
+                        write_atomic(path, &vec![b'a' + t; 4096]).unwrap();
+                        let got = fs::read(path).unwrap();
+                        assert_eq!(got.len(), 4096);
+                        assert!(got.iter().all(|&b| b == got[0]), "torn file");
+                    }
+                });
+            }
+        });
+        let names: Vec<_> = fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        assert_eq!(names, vec![std::ffi::OsString::from("summary.json")]);
+    }
+
+    /// Of concurrent `write_once` calls exactly one creates the file; the
+    /// others get its text back.
+    #[test]
+    fn write_once_creates_exactly_once() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("config.toml");
+        let created: usize = std::thread::scope(|s| {
+            let handles: Vec<_> = (0..8u8)
+                .map(|t| {
+                    let path = &path;
+                    s.spawn(move || write_once(path, &[b'0' + t; 100]).unwrap())
+                })
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap())
+                .filter(|r| r.is_none())
+                .count()
+        });
+        assert_eq!(created, 1);
+        let text = fs::read_to_string(&path).unwrap();
+        assert_eq!(write_once(&path, b"other").unwrap(), Some(text));
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 1);
+    }
 
     #[test]
     fn timestamps() {

@@ -4,11 +4,13 @@
 //!
 //! Everything is read back from the run directories' files (data before
 //! pictures), so repeats run separately with `--repeat-index` into the same
-//! directory merge here.
+//! directory merge here; [`report_merged`] also merges repeats that live in
+//! other directories (other run directories of the same config, or single
+//! `repeat-<k>` directories), without moving anything.
 
-use crate::config::{load_run_config, Config};
+use crate::config::{config_diff, load_run_config, Config};
 use crate::output::{read_metrics, write_atomic};
-use crate::runner::{collect_results, repeat_dir, RepeatResult};
+use crate::runner::{repeat_dir, RepeatResult};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -23,21 +25,160 @@ struct Run {
     /// Per repeat, the metrics rows (cells by column index).
     metrics: Vec<Vec<Vec<Option<f64>>>>,
     results: Vec<RepeatResult>,
+    /// Repeats merged in from outside the run directory: index and directory.
+    merged: Vec<(u64, PathBuf)>,
 }
 
 fn read_run(dir: &Path) -> Result<Run> {
-    let (config, _) = load_run_config(dir)?;
-    let mut metrics = Vec::new();
+    read_merged(dir, &[])
+}
+
+/// The repeat directories of a run: `dir`'s own, then those of `also`
+/// (run directories or `repeat-<k>` directories), each repeat index once.
+/// Only directories with a `metrics.csv` count as holding a repeat.
+fn repeat_sources(dir: &Path, config: &Config, also: &[PathBuf]) -> Result<BTreeMap<u64, PathBuf>> {
+    let mut found: BTreeMap<u64, PathBuf> = BTreeMap::new();
+    let add = |k: u64, path: PathBuf, found: &mut BTreeMap<u64, PathBuf>| -> Result<()> {
+        if k >= config.repeats {
+            bail!(
+                "{}: repeat {k} is beyond the {} repeats of {}/config.toml",
+                path.display(),
+                config.repeats,
+                dir.display()
+            );
+        }
+        if let Some(first) = found.get(&k) {
+            bail!(
+                "repeat {k} is in both {} and {}: give each repeat once",
+                first.display(),
+                path.display()
+            );
+        }
+        found.insert(k, path);
+        Ok(())
+    };
+    let has_metrics = |p: &Path| p.join("metrics.csv").is_file();
     for k in 0..config.repeats {
-        let path = repeat_dir(dir, k).join("metrics.csv");
-        if path.exists() {
-            metrics.push(read_metrics(&path)?);
+        let r = repeat_dir(dir, k);
+        if has_metrics(&r) {
+            add(k, r, &mut found)?;
+        }
+    }
+    // The config of another run must be this run's (up to `repeats`).
+    let agree = |other: &Path| -> Result<()> {
+        let (c, _) = load_run_config(other)?;
+        let keys: Vec<String> = config_diff(config, &c)?
+            .into_iter()
+            .filter(|k| k != "repeats")
+            .collect();
+        if !keys.is_empty() {
+            bail!(
+                "{}/config.toml differs from {}/config.toml (changed: {}): only repeats of one config merge",
+                other.display(),
+                dir.display(),
+                keys.join(", ")
+            );
+        }
+        Ok(())
+    };
+    for p in also {
+        if p.join("config.toml").is_file() {
+            agree(p)?;
+            let (c, _) = load_run_config(p)?;
+            let before = found.len();
+            for k in 0..c.repeats {
+                let r = repeat_dir(p, k);
+                if has_metrics(&r) {
+                    add(k, r, &mut found)?;
+                }
+            }
+            if found.len() == before {
+                bail!("{} has no repeat with metrics yet", p.display());
+            }
+            continue;
+        }
+        let k = p
+            .file_name()
+            .and_then(|n| n.to_str())
+            .and_then(|n| n.strip_prefix("repeat-"))
+            .and_then(|n| n.parse::<u64>().ok());
+        let parent = p
+            .parent()
+            .filter(|q| !q.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        match k {
+            Some(k) if parent.join("config.toml").is_file() => {
+                agree(parent)?;
+                if !has_metrics(p) {
+                    bail!("{} has no metrics.csv yet", p.display());
+                }
+                add(k, p.clone(), &mut found)?;
+            }
+            _ => bail!(
+                "--also {}: neither a run directory (with config.toml) nor a `repeat-<k>` directory inside one",
+                p.display()
+            ),
+        }
+    }
+    if !also.is_empty() {
+        if let Some(k) = (0..config.repeats).find(|k| !found.contains_key(k)) {
+            bail!(
+                "repeat {k} of {} is in none of the merged directories ({} of {} repeats found)",
+                config.repeats,
+                found.len(),
+                config.repeats
+            );
+        }
+    }
+    Ok(found)
+}
+
+/// A finished repeat's `result.json` in `rdir`, checked to be repeat `k`.
+fn read_result(rdir: &Path, k: u64) -> Result<Option<RepeatResult>> {
+    let path = rdir.join("result.json");
+    if !path.exists() {
+        return Ok(None);
+    }
+    let text = std::fs::read_to_string(&path)
+        .map_err(|e| anyhow!("cannot read {}: {e}", path.display()))?;
+    let r: RepeatResult =
+        serde_json::from_str(&text).map_err(|e| anyhow!("{} is corrupt ({e})", path.display()))?;
+    if r.repeat != k {
+        bail!(
+            "{} holds repeat {}, not repeat {k}: was the directory renamed?",
+            path.display(),
+            r.repeat
+        );
+    }
+    Ok(Some(r))
+}
+
+fn read_merged(dir: &Path, also: &[PathBuf]) -> Result<Run> {
+    let (config, _) = load_run_config(dir)?;
+    let sources = repeat_sources(dir, &config, also)?;
+    let mut metrics = Vec::new();
+    let mut results = Vec::new();
+    for (&k, rdir) in &sources {
+        metrics.push(read_metrics(&rdir.join("metrics.csv"))?);
+        if let Some(r) = read_result(rdir, k)? {
+            let seed = stcs::rng::repeat_seed(config.seed, k);
+            if r.seed != seed {
+                bail!(
+                    "{}/result.json has seed {}, but repeat {k} of this config has seed {seed}",
+                    rdir.display(),
+                    r.seed
+                );
+            }
+            results.push(r);
         }
     }
     if metrics.is_empty() {
         bail!("{} has no repeat with metrics yet", dir.display());
     }
-    let results = collect_results(dir, &config)?;
+    let merged = sources
+        .into_iter()
+        .filter(|(k, p)| *p != repeat_dir(dir, *k))
+        .collect();
     let label = dir
         .canonicalize()
         .ok()
@@ -48,6 +189,7 @@ fn read_run(dir: &Path) -> Result<Run> {
         config,
         metrics,
         results,
+        merged,
     })
 }
 
@@ -180,8 +322,17 @@ where
 fn panel(out: &Path, name: &str, title: &str, y_label: &str, lines: &[Line]) -> Result<()> {
     let svg = out.join(format!("{name}.svg"));
     let png = out.join(format!("{name}.png"));
-    let tmp_svg = out.join(format!(".{name}.svg.tmp"));
-    let tmp_png = out.join(format!(".{name}.png.tmp.png"));
+    // Unique temporary names (plotters picks the image format from the
+    // extension); removed if drawing fails.
+    let temp = |ext: &str| {
+        tempfile::Builder::new()
+            .prefix(&format!(".{name}."))
+            .suffix(&format!(".tmp.{ext}"))
+            .tempfile_in(out)
+            .map(tempfile::NamedTempFile::into_temp_path)
+            .map_err(|e| anyhow!("cannot write in {}: {e}", out.display()))
+    };
+    let (tmp_svg, tmp_png) = (temp("svg")?, temp("png")?);
     draw(
         SVGBackend::new(&tmp_svg, (900, 560)).into_drawing_area(),
         title,
@@ -195,14 +346,23 @@ fn panel(out: &Path, name: &str, title: &str, y_label: &str, lines: &[Line]) -> 
         lines,
     )?;
     for (tmp, dst) in [(tmp_svg, svg), (tmp_png, png)] {
-        std::fs::rename(&tmp, &dst).map_err(|e| anyhow!("cannot write {}: {e}", dst.display()))?;
+        tmp.persist(&dst)
+            .map_err(|e| anyhow!("cannot write {}: {}", dst.display(), e.error))?;
     }
     Ok(())
 }
 
 /// Write `dir/report/` (comparing with `other` if given); returns the report directory.
 pub fn report(dir: &Path, other: Option<&Path>) -> Result<PathBuf> {
-    let mut runs = vec![read_run(dir)?];
+    report_merged(dir, &[], other)
+}
+
+/// [`report`] of `dir`'s run with the repeats of `also` merged in (run
+/// directories or `repeat-<k>` directories of the same config; nothing is
+/// moved). With `also`, every repeat of the config must be present exactly
+/// once.
+pub fn report_merged(dir: &Path, also: &[PathBuf], other: Option<&Path>) -> Result<PathBuf> {
+    let mut runs = vec![read_merged(dir, also)?];
     if let Some(o) = other {
         runs.push(read_run(o)?);
     }
@@ -320,6 +480,9 @@ fn summary_md(runs: &[Run]) -> String {
             r.config.repeats,
             r.config.trials
         ));
+        for (k, p) in &r.merged {
+            s.push_str(&format!("  - repeat {k} from `{}`\n", p.display()));
+        }
     }
     s.push_str("\nFinal values (the last metrics row of each repeat), mean and sample standard deviation across repeats; ");
     s.push_str("trial metrics over the repeats that reached them (n).");

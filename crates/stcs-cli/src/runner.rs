@@ -1,5 +1,35 @@
 //! `stcs run` and `stcs resume`: parallel seeded repeats with progress,
-//! checkpoints every metrics interval, Ctrl-C handling and the summary.
+//! checkpoints every metrics interval, signal handling and the summary.
+//!
+//! # Interruption and exit codes
+//!
+//! After [`install_signal_handlers`], SIGINT (Ctrl-C), SIGTERM (what Slurm
+//! sends on preemption, `scancel` and at the time limit) and SIGHUP make
+//! every repeat write its checkpoint at the next trial boundary and stop;
+//! [`execute`] then returns a [`Stopped`] error whose
+//! [`exit_code`](Stopped::exit_code) is 128 + the signal number (130 for
+//! SIGINT, 143 for SIGTERM, 129 for SIGHUP), distinct from the exit code 1
+//! of a failure. A second SIGINT exits at once (the last checkpoint on disk
+//! is whole: every file is written atomically).
+//!
+//! # Run directories shared by several processes
+//!
+//! Repeats run as separate processes into one directory (`stcs run
+//! --repeat-index K`, e.g. Slurm array tasks) touch only their own
+//! `repeat-<K>/` and two top-level files: `config.toml`, which `stcs run`
+//! creates once and otherwise only compares, and `summary.json`, which a
+//! plan covering only some repeats writes only when every repeat of the run
+//! has finished; its content is then a function of the finished repeats'
+//! files, so concurrent last finishers write the same bytes.
+//!
+//! # Config records
+//!
+//! Every checkpoint and snapshot holds the resolved config it was written
+//! under. Resuming compares it with the run's `config.toml` and refuses an
+//! edit (naming the changed keys) unless [`Plan::accept_config_change`] is
+//! set; `repeats`, and a `trials` increase that `stcs resume --trials`
+//! would accept, are not edits of a repeat. Checkpoints written before the
+//! record existed resume with a warning.
 
 use crate::config::Config;
 use crate::engine::RunEngine;
@@ -13,11 +43,109 @@ use serde::{Deserialize, Serialize};
 use stcs::experiment::{mean_sd, MeanSd, MetricsRow, Progress, Repeat, RepeatSpec};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicI32, Ordering};
 use std::time::Instant;
 
 /// Set by Ctrl-C: repeats checkpoint at the next trial boundary and stop.
 pub static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+/// The number of the first signal that set [`INTERRUPTED`] (0: none, or
+/// [`INTERRUPTED`] was set directly).
+pub static SIGNAL: AtomicI32 = AtomicI32::new(0);
+
+/// SIGINT's number, the code base of a stop without a signal.
+const SIGINT_NUMBER: i32 = 2;
+
+/// Make SIGINT, SIGTERM and SIGHUP set [`INTERRUPTED`] (and [`SIGNAL`])
+/// instead of killing the process, so that running repeats checkpoint and
+/// stop; a second SIGINT exits at once with code 130. Repeated SIGTERMs
+/// are not escalated (Slurm may deliver one to the job and one through its
+/// batch script). Safe to call more than once.
+pub fn install_signal_handlers() -> Result<()> {
+    static ONCE: std::sync::OnceLock<std::result::Result<(), String>> = std::sync::OnceLock::new();
+    ONCE.get_or_init(|| install().map_err(|e| format!("{e:#}")))
+        .clone()
+        .map_err(|e| anyhow!("cannot install the signal handlers: {e}"))
+}
+
+#[cfg(unix)]
+fn install() -> Result<()> {
+    use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+    let mut signals = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP])?;
+    std::thread::Builder::new()
+        .name("stcs-signals".into())
+        .spawn(move || {
+            for sig in signals.forever() {
+                let first = SIGNAL
+                    .compare_exchange(0, sig, Ordering::SeqCst, Ordering::SeqCst)
+                    .is_ok();
+                INTERRUPTED.store(true, Ordering::SeqCst);
+                if !first && sig == SIGINT {
+                    eprintln!("second interrupt: exiting now (the last checkpoint stands)");
+                    std::process::exit(128 + SIGINT);
+                }
+            }
+        })?;
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn install() -> Result<()> {
+    ctrlc::set_handler(|| {
+        let _ = SIGNAL.compare_exchange(0, SIGINT_NUMBER, Ordering::SeqCst, Ordering::SeqCst);
+        INTERRUPTED.store(true, Ordering::SeqCst);
+    })?;
+    Ok(())
+}
+
+/// The error [`execute`] returns when repeats stopped before the end (a
+/// signal, or [`Plan::stop_after`]) with their checkpoints written.
+#[derive(Debug)]
+pub struct Stopped {
+    /// The run directory.
+    pub dir: PathBuf,
+    /// The signal that stopped the run (`None`: [`Plan::stop_after`]).
+    pub signal: Option<i32>,
+    /// The repeats of a plan that ran only these (`--repeat-index`).
+    pub only: Option<Vec<u64>>,
+}
+
+impl Stopped {
+    /// The process exit code: 128 + the signal number (130 for SIGINT and
+    /// for a stop without a signal, 143 for SIGTERM).
+    pub fn exit_code(&self) -> u8 {
+        u8::try_from(128 + self.signal.unwrap_or(SIGINT_NUMBER)).unwrap_or(1)
+    }
+}
+
+impl std::fmt::Display for Stopped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let by = match self.signal {
+            Some(2) => " by SIGINT".to_string(),
+            Some(15) => " by SIGTERM".to_string(),
+            Some(1) => " by SIGHUP".to_string(),
+            Some(n) => format!(" by signal {n}"),
+            None => String::new(),
+        };
+        let dir = self.dir.display();
+        match &self.only {
+            Some(ks) => {
+                let ks: Vec<String> = ks.iter().map(u64::to_string).collect();
+                write!(
+                    f,
+                    "stopped{by} before the end; checkpoints are written: continue with the same `stcs run ... --repeat-index {} --out {dir}` (or `stcs resume {dir}` for every repeat)",
+                    ks.join(",")
+                )
+            }
+            None => write!(
+                f,
+                "stopped{by} before the end; checkpoints are written: continue with `stcs resume {dir}`"
+            ),
+        }
+    }
+}
+
+impl std::error::Error for Stopped {}
 
 /// Checkpoint format version.
 const FORMAT: u32 = 1;
@@ -28,6 +156,10 @@ struct Checkpoint<S> {
     repeat: u64,
     seed: u64,
     elapsed_s: f64,
+    /// The resolved config (TOML) the file was written under; absent in
+    /// files written before this record existed.
+    #[serde(default)]
+    config: Option<String>,
     progress: Progress,
     engine: S,
 }
@@ -64,6 +196,9 @@ pub struct Plan {
     pub stop_after: Option<u64>,
     /// The environment's optimum (computed once per run).
     pub optimum: Option<stcs::env::Optimum>,
+    /// Resume checkpoints written under a config that differs from
+    /// [`Plan::config`] (with a warning) instead of refusing them.
+    pub accept_config_change: bool,
 }
 
 enum End {
@@ -133,15 +268,69 @@ fn read_checkpoint<S: serde::de::DeserializeOwned>(path: &Path) -> Result<Checkp
 }
 
 /// Check every existing checkpoint of the plan before any work starts, so
-/// a corrupt one fails the command without touching anything.
+/// a corrupt one, or one written under another config (see the module
+/// docs), fails the command without touching anything.
 pub fn precheck<E: RunEngine>(plan: &Plan) -> Result<()> {
+    let mut changed: Vec<(u64, Vec<String>)> = Vec::new();
     for &k in &plan.repeats {
         let path = repeat_dir(&plan.dir, k).join("checkpoint.json");
         if path.exists() {
-            read_checkpoint::<E::State>(&path)?;
+            let c = read_checkpoint::<E::State>(&path)?;
+            match c.config {
+                Some(text) => {
+                    let keys = config_edits(&text, &plan.config)
+                        .with_context(|| format!("in the config record of {}", path.display()))?;
+                    if !keys.is_empty() {
+                        changed.push((k, keys));
+                    }
+                }
+                None => eprintln!(
+                    "warning: {} has no record of its config (written by an older stcs): an edit of config.toml since then cannot be detected",
+                    path.display()
+                ),
+            }
         }
     }
-    Ok(())
+    if changed.is_empty() {
+        return Ok(());
+    }
+    let mut keys: Vec<&str> = changed
+        .iter()
+        .flat_map(|(_, ks)| ks.iter().map(String::as_str))
+        .collect();
+    keys.sort_unstable();
+    keys.dedup();
+    let repeats: Vec<String> = changed.iter().map(|(k, _)| k.to_string()).collect();
+    let what = format!(
+        "{}/config.toml differs from the config the checkpoints of repeat {} were written under (changed: {})",
+        plan.dir.display(),
+        repeats.join(", "),
+        keys.join(", ")
+    );
+    if plan.accept_config_change {
+        eprintln!("warning: {what}; continuing under the edited config (--accept-config-change)");
+        Ok(())
+    } else {
+        bail!("{what}; restore it, or pass --accept-config-change to continue under the edited config")
+    }
+}
+
+/// The keys by which `config` differs from the recorded config `recorded`
+/// as far as a repeat's course is concerned: `repeats` never counts, and
+/// `trials` does not when it grows from a whole number of metrics windows
+/// (the extension `stcs resume --trials` makes).
+fn config_edits(recorded: &str, config: &Config) -> Result<Vec<String>> {
+    let old = crate::config::resolved_table(recorded)?;
+    let new = crate::config::resolved_table(&config.to_toml()?)?;
+    let old_trials = old.get("trials").and_then(toml::Value::as_integer);
+    let extendable = old_trials.is_some_and(|t| {
+        u64::try_from(t)
+            .is_ok_and(|t| config.trials >= t && t % config.metrics_interval.max(1) == 0)
+    });
+    Ok(crate::config::changed_keys(&old, &new)
+        .into_iter()
+        .filter(|k| k != "repeats" && !(k == "trials" && extendable))
+        .collect())
 }
 
 /// Run the plan's repeats in parallel; then write `summary.json`.
@@ -162,12 +351,25 @@ pub fn execute<E: RunEngine>(plan: &Plan) -> Result<()> {
     for end in ends {
         stopped |= matches!(end?, End::Stopped);
     }
-    write_summary(&plan.dir, &plan.config, plan.optimum.as_ref())?;
+    let whole = (0..plan.config.repeats).all(|k| plan.repeats.contains(&k));
+    if whole || all_finished(&plan.dir, &plan.config) {
+        write_summary(&plan.dir, &plan.config, plan.optimum.as_ref())?;
+    }
     if stopped {
-        bail!(
-            "stopped before the end; checkpoints are written: continue with `stcs resume {}`",
-            plan.dir.display()
-        );
+        let signal = match SIGNAL.load(Ordering::SeqCst) {
+            0 => None,
+            s => Some(s),
+        };
+        return Err(Stopped {
+            dir: plan.dir.clone(),
+            signal: if INTERRUPTED.load(Ordering::SeqCst) {
+                signal.or(Some(SIGINT_NUMBER))
+            } else {
+                None
+            },
+            only: (!whole).then(|| plan.repeats.clone()),
+        }
+        .into());
     }
     Ok(())
 }
@@ -226,6 +428,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     let ckpt_path = dir.join("checkpoint.json");
     let seed = stcs::rng::repeat_seed(config.seed, k);
     let spec = RepeatSpec::new(config.trials, config.metrics_interval, plan.optimum.clone());
+    let config_text = config.to_toml()?;
     let (mut repeat, elapsed0) = if ckpt_path.exists() {
         let c: Checkpoint<E::State> = read_checkpoint(&ckpt_path)?;
         if c.repeat != k || c.seed != seed {
@@ -235,6 +438,12 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
             );
         }
         let engine = E::restore(config, c.engine)?;
+        if bars.is_none() && c.progress.trial < config.trials {
+            eprintln!(
+                "repeat {k}: resuming from the checkpoint at trial {}",
+                c.progress.trial
+            );
+        }
         (Repeat::resume(engine, spec, c.progress), c.elapsed_s)
     } else {
         crate::output::create_dir(&dir)?;
@@ -253,7 +462,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
             .stop_after
             .is_some_and(|s| repeat.progress().trial >= s);
         if INTERRUPTED.load(Ordering::Relaxed) || stop_here {
-            save_checkpoint(&ckpt_path, k, seed, elapsed(), &repeat)?;
+            save_checkpoint(&ckpt_path, k, seed, elapsed(), &config_text, &repeat)?;
             write_atomic(
                 &dir.join("metrics.csv"),
                 metrics_csv(&repeat.progress().rows).as_bytes(),
@@ -272,11 +481,12 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
                 k,
                 seed,
                 elapsed(),
+                &config_text,
                 &repeat,
             )?;
         }
         if let Some(row) = row {
-            save_checkpoint(&ckpt_path, k, seed, row.elapsed_s, &repeat)?;
+            save_checkpoint(&ckpt_path, k, seed, row.elapsed_s, &config_text, &repeat)?;
             write_atomic(
                 &dir.join("metrics.csv"),
                 metrics_csv(&repeat.progress().rows).as_bytes(),
@@ -315,6 +525,7 @@ fn save_checkpoint<E: RunEngine>(
     k: u64,
     seed: u64,
     elapsed_s: f64,
+    config: &str,
     repeat: &Repeat<E>,
 ) -> Result<()> {
     #[derive(Serialize)]
@@ -323,6 +534,7 @@ fn save_checkpoint<E: RunEngine>(
         repeat: u64,
         seed: u64,
         elapsed_s: f64,
+        config: &'a str,
         progress: &'a Progress,
         engine: &'a S,
     }
@@ -331,6 +543,7 @@ fn save_checkpoint<E: RunEngine>(
         repeat: k,
         seed,
         elapsed_s,
+        config,
         progress: repeat.progress(),
         engine: &repeat.engine().save(),
     };
@@ -352,6 +565,11 @@ pub fn collect_results(dir: &Path, config: &Config) -> Result<Vec<RepeatResult>>
         }
     }
     Ok(out)
+}
+
+/// Whether every repeat of the run has its `result.json`.
+fn all_finished(dir: &Path, config: &Config) -> bool {
+    (0..config.repeats).all(|k| repeat_dir(dir, k).join("result.json").is_file())
 }
 
 /// Mean and sd across repeats of each final metric, stability and optimum trials.

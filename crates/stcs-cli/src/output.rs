@@ -60,10 +60,29 @@ fn temp_beside(path: &Path) -> Result<tempfile::NamedTempFile> {
     let name = path
         .file_name()
         .ok_or_else(|| anyhow!("{} is not a file path", path.display()))?;
-    Ok(tempfile::Builder::new()
-        .prefix(&format!(".{}.", name.to_string_lossy()))
-        .suffix(".tmp")
-        .tempfile_in(dir)?)
+    Ok(temp_file_in(
+        dir,
+        &format!(".{}.", name.to_string_lossy()),
+        ".tmp",
+    )?)
+}
+
+/// A new temporary file `<prefix><random><suffix>` in `dir`, created with
+/// the permissions of an ordinary new file (0666 less the umask, not the
+/// 0600 of a private temporary file), since it is renamed into place.
+pub(crate) fn temp_file_in(
+    dir: &Path,
+    prefix: &str,
+    suffix: &str,
+) -> std::io::Result<tempfile::NamedTempFile> {
+    let mut b = tempfile::Builder::new();
+    b.prefix(prefix).suffix(suffix);
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        b.permissions(fs::Permissions::from_mode(0o666));
+    }
+    b.tempfile_in(dir)
 }
 
 /// Create a directory (and parents), failing clearly if a file is in the way.
@@ -219,6 +238,16 @@ mod tests {
             .map(|e| e.unwrap().file_name())
             .collect();
         assert_eq!(names, vec![std::ffi::OsString::from("summary.json")]);
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            // The mode of an ordinary new file (under this umask).
+            let plain = dir.path().join("plain");
+            fs::write(&plain, b"x").unwrap();
+            let mode = |p: &Path| fs::metadata(p).unwrap().permissions().mode() & 0o777;
+            assert_eq!(mode(&path), mode(&plain));
+            fs::remove_file(&plain).unwrap();
+        }
     }
 
     /// Of concurrent `write_once` calls exactly one creates the file; the

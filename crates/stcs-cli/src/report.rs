@@ -325,10 +325,7 @@ fn panel(out: &Path, name: &str, title: &str, y_label: &str, lines: &[Line]) -> 
     // Unique temporary names (plotters picks the image format from the
     // extension); removed if drawing fails.
     let temp = |ext: &str| {
-        tempfile::Builder::new()
-            .prefix(&format!(".{name}."))
-            .suffix(&format!(".tmp.{ext}"))
-            .tempfile_in(out)
+        crate::output::temp_file_in(out, &format!(".{name}."), &format!(".tmp.{ext}"))
             .map(tempfile::NamedTempFile::into_temp_path)
             .map_err(|e| anyhow!("cannot write in {}: {e}", out.display()))
     };

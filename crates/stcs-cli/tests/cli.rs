@@ -4,7 +4,10 @@ mod cli {
     pub mod bad_input;
     pub mod common;
     pub mod config;
+    pub mod interrupt;
+    pub mod merge;
     pub mod replay;
     pub mod robot;
     pub mod run;
+    pub mod slurm;
 }

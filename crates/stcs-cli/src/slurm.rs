@@ -36,7 +36,7 @@ use crate::output::{create_dir, write_atomic, write_once};
 use anyhow::{anyhow, bail, Context, Result};
 use std::path::{Path, PathBuf};
 
-/// The scripts [`write`] wrote.
+/// The scripts [`write()`] wrote.
 #[derive(Debug, Clone)]
 pub struct Written {
     /// The directory of the scripts (`<out>/slurm`).

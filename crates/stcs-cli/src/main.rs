@@ -87,9 +87,9 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let w = slurm::write(&a)?;
             for job in &w.arrays {
                 println!(
-                    "wrote {} ({} tasks, run directory {})",
+                    "wrote {} (array tasks 0-{}, run directory {})",
                     job.script.display(),
-                    job.tasks,
+                    job.tasks.saturating_sub(1),
                     job.run_dir.display()
                 );
             }

@@ -159,9 +159,9 @@ pub fn instructions(w: &Written) -> String {
     let mut s = format!("submit with:\n  bash {}\nor by hand:\n", w.submit.display());
     for (i, job) in w.arrays.iter().enumerate() {
         s.push_str(&format!(
-            "  sbatch --parsable {}   # -> JOB{i} ({} tasks)\n",
+            "  sbatch --parsable {}   # -> JOB{i} (array tasks 0-{})\n",
             job.script.display(),
-            job.tasks
+            job.tasks.saturating_sub(1)
         ));
     }
     let deps: Vec<String> = (0..w.arrays.len()).map(|i| format!("JOB{i}")).collect();
@@ -425,10 +425,10 @@ fn submit_script(arrays: &[ArrayJob], report: &Path) -> Result<String> {
     );
     for job in arrays {
         s.push_str(&format!(
-            "id=$(sbatch --parsable {})\nid=${{id%%;*}}\nids+=(\"$id\")\necho \"{}: array job $id ({} tasks)\"\n",
+            "id=$(sbatch --parsable {})\nid=${{id%%;*}}\nids+=(\"$id\")\necho \"{}: array job $id (tasks 0-{})\"\n",
             sh(&job.script),
             job.name,
-            job.tasks
+            job.tasks.saturating_sub(1)
         ));
     }
     s.push_str(&format!(

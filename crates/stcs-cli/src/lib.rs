@@ -18,6 +18,8 @@
 //! - [`args`]: the command line, as clap parses it;
 //! - [`custom`]: the same run directories, reports and snapshots for a
 //!   user's own environment (docs/CUSTOM_ENV.md).
+//! - [`slurm`]: sbatch job-array scripts for a run or the whole paper;
+//! - [`args`]: the command line, as clap parses it.
 //!
 //! Every function returns `anyhow::Result`; errors are one line naming the
 //! field or file at fault.
@@ -30,6 +32,7 @@ pub mod output;
 pub mod replay;
 pub mod report;
 pub mod runner;
+pub mod slurm;
 pub mod trace;
 
 /// The engine library, re-exported so that [`with_engine!`] and user code

@@ -5,7 +5,10 @@ mod cli {
     pub mod common;
     pub mod config;
     pub mod custom;
+    pub mod interrupt;
+    pub mod merge;
     pub mod replay;
     pub mod robot;
     pub mod run;
+    pub mod slurm;
 }

@@ -81,6 +81,22 @@ pub enum EnvConfig {
     Grid(GridWorldConfig),
     /// Light-seeking differential-drive robot (`stcs_envs::robot`).
     Robot(RobotConfig),
+    /// A user's own environment, run by a program built on this library
+    /// ([`crate::custom`]); the `stcs` binary refuses to run it.
+    Custom(CustomEnvConfig),
+}
+
+/// The config of a user's own environment (`kind = "custom"`): a name and
+/// a free table of settings that the program's
+/// [`EnvFromConfig`](crate::engine::EnvFromConfig) reads.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CustomEnvConfig {
+    /// What the program calls the environment (in error messages and reports).
+    pub name: String,
+    /// The environment's own settings, as the program defines them.
+    #[serde(default)]
+    pub settings: toml::Table,
 }
 
 impl EnvConfig {
@@ -90,6 +106,7 @@ impl EnvConfig {
             EnvConfig::MountainCar(_) => "mountain-car",
             EnvConfig::Grid(_) => "grid",
             EnvConfig::Robot(_) => "robot",
+            EnvConfig::Custom(_) => "custom",
         }
     }
 }
@@ -389,6 +406,14 @@ impl Config {
             EnvConfig::MountainCar(m) => m.validate(),
             EnvConfig::Grid(g) => g.validate(),
             EnvConfig::Robot(r) => return r.validate().map_err(robot_error),
+            EnvConfig::Custom(c) if c.name.trim().is_empty() => {
+                return Err(RangeError {
+                    key: "environment.name".into(),
+                    value: format!("{:?}", c.name),
+                    allowed: "a non-empty name".into(),
+                })
+            }
+            EnvConfig::Custom(_) => Ok(()),
         };
         env.map_err(|e| RangeError {
             key: format!("environment.{}", e.field),
@@ -448,6 +473,47 @@ pub fn load_run_config(dir: &Path) -> Result<(Config, PathBuf)> {
     Ok((config, path))
 }
 
+/// A config's TOML text as the full table of its resolved config: the
+/// text is read as a config (missing keys take their defaults) and printed
+/// again; text that no longer reads as a config is taken as it stands.
+pub fn resolved_table(text: &str) -> Result<toml::Table> {
+    let raw: toml::Table =
+        toml::from_str(text).map_err(|e| anyhow!("malformed TOML: {}", e.message().trim()))?;
+    match from_table(raw.clone()).and_then(|c| c.to_toml()) {
+        Ok(t) => toml::from_str(&t).context("cannot re-read the resolved config"),
+        Err(_) => Ok(raw),
+    }
+}
+
+/// The dotted keys whose values differ between two config tables (a key
+/// present in only one counts), sorted.
+pub fn changed_keys(a: &toml::Table, b: &toml::Table) -> Vec<String> {
+    fn walk(a: &toml::Table, b: &toml::Table, prefix: &str, out: &mut Vec<String>) {
+        let keys: std::collections::BTreeSet<&String> = a.keys().chain(b.keys()).collect();
+        for k in keys {
+            let path = format!("{prefix}{k}");
+            match (a.get(k), b.get(k)) {
+                (Some(toml::Value::Table(x)), Some(toml::Value::Table(y))) => {
+                    walk(x, y, &format!("{path}."), out)
+                }
+                (x, y) if x == y => {}
+                _ => out.push(path),
+            }
+        }
+    }
+    let mut out = Vec::new();
+    walk(a, b, "", &mut out);
+    out
+}
+
+/// The keys by which two configs differ (see [`changed_keys`]).
+pub fn config_diff(a: &Config, b: &Config) -> Result<Vec<String>> {
+    Ok(changed_keys(
+        &toml::from_str(&a.to_toml()?).context("cannot re-read a config")?,
+        &toml::from_str(&b.to_toml()?).context("cannot re-read a config")?,
+    ))
+}
+
 /// An environment config from its kind and `key=value` settings (for `stcs trace`).
 pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
     let mut tree = toml::Table::new();
@@ -505,6 +571,30 @@ mod tests {
         let c = load(&Source::resolve("robot").unwrap(), &o).unwrap();
         assert_eq!(c.engine.init.hidden, 3);
         assert_eq!(c.representation, Representation::Mlp);
+    }
+
+    #[test]
+    fn changed_keys_name_nested_and_missing_keys() {
+        let c = load(&Source::resolve("smoke").unwrap(), &Overrides::default()).unwrap();
+        let mut d = c.clone();
+        d.seed += 1;
+        d.engine.population += 1;
+        assert_eq!(config_diff(&c, &c).unwrap(), Vec::<String>::new());
+        assert_eq!(config_diff(&c, &d).unwrap(), ["engine.population", "seed"]);
+        // A record that omits a key with a default reads as that default.
+        let text = c.to_toml().unwrap().replace("metrics_interval = 25\n", "");
+        let full = toml::from_str(&c.to_toml().unwrap()).unwrap();
+        assert_eq!(
+            changed_keys(&resolved_table(&text).unwrap(), &full),
+            ["metrics_interval"]
+        );
+        let mut e = c.clone();
+        e.metrics_interval = 50;
+        let e = toml::from_str(&e.to_toml().unwrap()).unwrap();
+        assert_eq!(
+            changed_keys(&resolved_table(&text).unwrap(), &e),
+            Vec::<String>::new()
+        );
     }
 
     #[test]

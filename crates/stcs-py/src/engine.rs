@@ -216,12 +216,9 @@ fn config_arg(config: &Bound<'_, PyAny>) -> PyResult<PyConfig> {
     )))
 }
 
-/// Extra fields this package writes into a checkpoint file.
+/// The field this package adds to a checkpoint file.
 #[derive(serde::Deserialize, Default)]
 struct Extra {
-    /// The resolved config (TOML), so that the file loads on its own.
-    #[serde(default)]
-    config: Option<String>,
     /// `"python"` when the engine ran a Python environment.
     #[serde(default)]
     environment: Option<String>,
@@ -494,8 +491,8 @@ impl PyEngine {
     }
 
     /// Write the engine to `path` in the CLI's checkpoint format (the
-    /// `checkpoint.json` of a run directory's `repeat-<k>/`), with the
-    /// resolved config added, atomically.
+    /// `checkpoint.json` of a run directory's `repeat-<k>/`, which records
+    /// the resolved config), atomically.
     fn save(&self, py: Python<'_>, path: PathBuf) -> PyResult<()> {
         let state = self
             .inner
@@ -506,15 +503,14 @@ impl PyEngine {
             repeat: self.repeat,
             seed: self.engine_seed(),
             elapsed_s: self.elapsed_s,
+            config: Some(self.config.config.to_toml().map_err(to_py_err)?),
             progress: self.progress.clone(),
             engine: state,
         };
-        let toml = self.config.config.to_toml().map_err(to_py_err)?;
         let python = self.env_error.is_some();
         py.detach(|| -> Result<()> {
             let mut v = serde_json::to_value(&checkpoint).context("cannot serialize the engine")?;
             if let Value::Object(m) = &mut v {
-                m.insert("config".into(), Value::String(toml));
                 m.insert(
                     "environment".into(),
                     if python {
@@ -558,7 +554,7 @@ impl PyEngine {
                 Ok((c, extra))
             })
             .map_err(to_py_err)?;
-        let config = match (config, &extra.config) {
+        let config = match (config, &checkpoint.config) {
             (Some(c), _) => config_arg(c)?,
             (None, Some(text)) => {
                 let tree: toml::Table = toml::from_str(text).map_err(|e| {

@@ -125,6 +125,7 @@ pub fn run(
         quiet,
         stop_after: None,
         optimum: None,
+        accept_config_change: false,
     };
     execute_watched(py, plan)?;
     Ok(dir)
@@ -149,6 +150,7 @@ pub fn resume(
         quiet,
         stop_after: None,
         optimum: None,
+        accept_config_change: false,
     };
     execute_watched(py, plan)?;
     Ok(dir)

@@ -82,6 +82,7 @@ pub fn resume<E: RunEngine>(dir: &Path, threads: Option<usize>, quiet: bool) -> 
         threads,
         quiet,
         stop_after: None,
+        accept_config_change: false,
     };
     execute::<E>(&plan)
 }

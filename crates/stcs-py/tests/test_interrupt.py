@@ -44,7 +44,7 @@ def test_sigint_stops_run_and_resume_continues(tmp_path):
     os.kill(p.pid, signal.SIGINT)
     stdout, stderr = p.communicate(timeout=120)
     assert p.returncode == 3, (stdout, stderr)
-    assert "stopped before the end" in stdout
+    assert "before the end; checkpoints are written" in stdout
     for k in range(2):
         assert (out / f"repeat-{k}" / "checkpoint.json").exists()
     done = stcs.resume(out)

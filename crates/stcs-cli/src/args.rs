@@ -32,6 +32,10 @@ pub enum Command {
     /// Draw the path of one exploit trial at each saved stage of a repeat
     /// (robot or grid world), as SVG and PNG.
     Replay(ReplayArgs),
+    /// Run a grid or a list of cells over config keys, each over the same
+    /// seeds, in parallel and resumable; write a comparison table
+    /// (`sweep.md`, `sweep.csv`) and the cells' macro-step curves.
+    Sweep(SweepArgs),
 }
 
 /// Settings of a run that the command line may override.
@@ -147,4 +151,90 @@ pub struct ReplayArgs {
     /// gives every stage the same start.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+}
+
+/// `stcs sweep`.
+#[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+pub struct SweepArgs {
+    /// Continue or redraw an existing sweep.
+    #[command(subcommand)]
+    pub action: Option<SweepAction>,
+    /// The base preset or config file (or `base` in the cells file).
+    pub config: Option<String>,
+    /// A grid axis: `KEY=V1,V2,...` (commas inside [] or quotes do not
+    /// split); axes are crossed, the first varying slowest. The key
+    /// `preset` changes the base preset or file.
+    #[arg(long = "grid", value_name = "KEY=V1,V2,...")]
+    pub grid: Vec<String>,
+    /// A TOML file of named cells (`[[cell]]` tables of dotted overrides),
+    /// crossed with any `--grid`.
+    #[arg(long, value_name = "FILE")]
+    pub cells: Option<PathBuf>,
+    /// Override a config key in every cell, e.g. `engine.population=1000`.
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+    /// Seeds per cell: repeats 0..S of the config's seed, the same in every
+    /// cell (default: each config's `repeats`).
+    #[arg(long)]
+    pub seeds: Option<u64>,
+    /// Trials per repeat (default: each config's own).
+    #[arg(long)]
+    pub trials: Option<u64>,
+    /// Master seed (default: each config's own).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// The cell P values compare against: a cell name or `KEY=VALUE,...`
+    /// that exactly one cell sets (default: the first cell).
+    #[arg(long, value_name = "CELL")]
+    pub baseline: Option<String>,
+    /// The table's windowed means cover the last this many trials
+    /// (default: the last quarter of each cell's trials).
+    #[arg(long, value_name = "TRIALS")]
+    pub window: Option<u64>,
+    /// The sweep directory; rerunning the same command continues it.
+    #[arg(long, required = true)]
+    pub out: Option<PathBuf>,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No per-job log lines.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Testing aid: stop every repeat after this many trials as if
+    /// interrupted (checkpoints written; rerun or `sweep resume` continues).
+    #[arg(long, hide = true)]
+    pub stop_after_trials: Option<u64>,
+}
+
+/// `stcs sweep resume|report`.
+#[derive(Debug, Subcommand)]
+pub enum SweepAction {
+    /// Continue every unfinished repeat of a sweep directory with its
+    /// stored configs, then rewrite the table.
+    Resume(SweepDirArgs),
+    /// Rewrite the table and figure from the repeats finished so far.
+    Report(SweepDirArgs),
+}
+
+/// `stcs sweep resume DIR` and `stcs sweep report DIR`.
+#[derive(Debug, Args)]
+pub struct SweepDirArgs {
+    /// The sweep directory.
+    pub dir: PathBuf,
+    /// Replace the stored baseline cell.
+    #[arg(long, value_name = "CELL")]
+    pub baseline: Option<String>,
+    /// Replace the stored window (trials).
+    #[arg(long, value_name = "TRIALS")]
+    pub window: Option<u64>,
+    /// Worker threads (resume only; default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No per-job log lines.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Testing aid, as for `stcs sweep`.
+    #[arg(long, hide = true)]
+    pub stop_after_trials: Option<u64>,
 }

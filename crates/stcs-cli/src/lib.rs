@@ -15,6 +15,8 @@
 //! - [`report`]: figures and Table-1-style summaries of one or two runs;
 //! - [`replay`]: learned paths from saved snapshots;
 //! - [`trace`]: an environment stepped under fixed actions;
+//! - [`sweep`]: grids and lists of cells over config keys and seeds, one
+//!   pool of jobs, a comparison table with Welch P values;
 //! - [`args`]: the command line, as clap parses it.
 //!
 //! Every function returns `anyhow::Result`; errors are one line naming the
@@ -27,6 +29,7 @@ pub mod output;
 pub mod replay;
 pub mod report;
 pub mod runner;
+pub mod sweep;
 pub mod trace;
 
 /// The engine library, re-exported so that [`with_engine!`] and user code

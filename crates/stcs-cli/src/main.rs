@@ -9,6 +9,7 @@ use anyhow::{bail, Context, Result};
 use args::{Cli, Command, ConfigArgs, RunArgs};
 use clap::Parser;
 use config::{Overrides, Source};
+use stcs_cli::sweep;
 use stcs_cli::{args, config, engine, output, replay, report, runner, trace, with_engine};
 use std::process::ExitCode;
 
@@ -82,6 +83,7 @@ fn run(cli: Cli) -> Result<ExitCode> {
             let (svg, png) = replay::replay(&a)?;
             eprintln!("replay written to {} and {}", svg.display(), png.display());
         }
+        Command::Sweep(a) => sweep_cmd(a)?,
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -229,4 +231,54 @@ fn is_empty_dir(dir: &std::path::Path) -> bool {
     std::fs::read_dir(dir)
         .map(|mut d| d.next().is_none())
         .unwrap_or(false)
+}
+
+/// `stcs sweep`, `stcs sweep resume DIR`, `stcs sweep report DIR`.
+fn sweep_cmd(a: args::SweepArgs) -> Result<()> {
+    use args::SweepAction;
+    let (s, threads, quiet, stop) = match a.action {
+        Some(SweepAction::Report(d)) => {
+            let mut s = sweep::open(&d.dir)?;
+            sweep::set_reporting(&mut s, d.baseline.as_deref(), d.window)?;
+            let md = sweep::write_tables(&s)?;
+            eprintln!("table written to {}", md.display());
+            return Ok(());
+        }
+        Some(SweepAction::Resume(d)) => {
+            check_threads(d.threads)?;
+            let mut s = sweep::open(&d.dir)?;
+            sweep::set_reporting(&mut s, d.baseline.as_deref(), d.window)?;
+            (s, d.threads, d.quiet, d.stop_after_trials)
+        }
+        None => {
+            check_threads(a.threads)?;
+            let req = sweep::Request {
+                config: a.config,
+                grid: a.grid,
+                cells: a.cells,
+                set: a.set,
+                seeds: a.seeds,
+                trials: a.trials,
+                seed: a.seed,
+                baseline: a.baseline,
+                window: a.window,
+                out: a.out.ok_or_else(|| anyhow::anyhow!("--out is required"))?,
+            };
+            let s = sweep::prepare(sweep::plan(&req)?)?;
+            (s, a.threads, a.quiet, a.stop_after_trials)
+        }
+    };
+    ctrlc::set_handler(|| runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed))
+        .context("cannot install the Ctrl-C handler")?;
+    let finished = sweep::execute(&s, threads, quiet, stop)?;
+    let md = s.dir.join("sweep.md");
+    if !finished {
+        bail!(
+            "stopped before the end; checkpoints are written and {} shows the finished seeds: continue with `stcs sweep resume {}`",
+            md.display(),
+            s.dir.display()
+        );
+    }
+    eprintln!("sweep finished: {}", md.display());
+    Ok(())
 }

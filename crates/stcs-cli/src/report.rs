@@ -83,13 +83,20 @@ fn series(run: &Run, column: &str, scale: f64) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-struct Line {
-    label: String,
-    color: RGBColor,
-    points: Vec<(f64, f64, f64)>,
+/// One curve of a panel: `(trial, mean, sd)` points, drawn as the mean
+/// with a shaded ±1 sd band (no band where sd is 0).
+#[derive(Clone, Debug)]
+pub struct Line {
+    /// Legend text.
+    pub label: String,
+    /// Line and band colour.
+    pub color: RGBColor,
+    /// `(trial, mean, sd)`, in trial order.
+    pub points: Vec<(f64, f64, f64)>,
 }
 
-const COLORS: [RGBColor; 8] = [
+/// The line colours, in order (matplotlib's `tab10`).
+pub const COLORS: [RGBColor; 8] = [
     RGBColor(0x1f, 0x77, 0xb4),
     RGBColor(0xd6, 0x27, 0x28),
     RGBColor(0x2c, 0xa0, 0x2c),
@@ -177,7 +184,9 @@ where
     Ok(())
 }
 
-fn panel(out: &Path, name: &str, title: &str, y_label: &str, lines: &[Line]) -> Result<()> {
+/// Draw one panel as `out/<name>.svg` and `out/<name>.png` (900 x 560),
+/// each written whole or not at all.
+pub fn panel(out: &Path, name: &str, title: &str, y_label: &str, lines: &[Line]) -> Result<()> {
     let svg = out.join(format!("{name}.svg"));
     let png = out.join(format!("{name}.png"));
     let tmp_svg = out.join(format!(".{name}.svg.tmp"));

@@ -172,6 +172,16 @@ pub fn execute<E: RunEngine>(plan: &Plan) -> Result<()> {
     Ok(())
 }
 
+/// Run repeat `k` of `plan` on the calling thread, without a pool, a
+/// progress bar or `summary.json` (log lines as without a terminal): for
+/// programs such as `stcs sweep` that schedule the repeats of several plans
+/// over one pool of their own, then call [`write_summary`] per plan.
+/// Returns `true` when the repeat is finished, `false` when it stopped early
+/// (Ctrl-C or `plan.stop_after`) with its checkpoint written.
+pub fn run_one<E: RunEngine>(plan: &Plan, k: u64) -> Result<bool> {
+    Ok(matches!(run_repeat::<E>(plan, k, None)?, End::Done))
+}
+
 fn bar_for(bars: Option<&MultiProgress>, k: u64, trials: u64, done: u64) -> ProgressBar {
     let Some(m) = bars else {
         return ProgressBar::with_draw_target(Some(trials), ProgressDrawTarget::hidden());

@@ -7,4 +7,5 @@ mod cli {
     pub mod replay;
     pub mod robot;
     pub mod run;
+    pub mod sweep;
 }

@@ -441,6 +441,89 @@ impl Network for Spiking {
     genome_network_methods!(GenomeKind::Spiking);
 }
 
+/// The spikes and membrane potentials of one activation, network step by
+/// network step (see [`Spiking::trace_activation`]).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpikeTrace {
+    /// Membrane potentials of the input neurons after each network step
+    /// (after a spike's reset), `[step][neuron]`.
+    pub input_potential: Vec<Vec<f64>>,
+    /// The same for the hidden neurons.
+    pub hidden_potential: Vec<Vec<f64>>,
+    /// The same for the three output neurons.
+    pub output_potential: Vec<Vec<f64>>,
+    /// Whether each input neuron spiked in each network step.
+    pub input_spikes: Vec<Vec<bool>>,
+    /// Whether each hidden neuron spiked in each network step.
+    pub hidden_spikes: Vec<Vec<bool>>,
+    /// Whether each output neuron spiked in each network step.
+    pub output_spikes: Vec<Vec<bool>>,
+    /// The activation's output bits, as [`Network::activate`] gives them.
+    pub activation: Activation,
+}
+
+impl Spiking {
+    /// One activation on `input` of a copy of this network, recorded
+    /// network step by network step: the spikes and membrane potentials of
+    /// every neuron. The network itself is unchanged. The copy starts from
+    /// this network's state (or from rest without `params.persist_state`),
+    /// and runs the same dynamics as [`Network::activate`], one step at a
+    /// time, so its output bits are those `activate` would give. Not for the
+    /// hot path: it allocates.
+    ///
+    /// # Panics
+    /// If `input.len() != self.n_inputs()`.
+    pub fn trace_activation(&self, input: &[f64], params: &NetParams) -> SpikeTrace {
+        assert_eq!(input.len(), self.n_in, "input length");
+        let mut net = self.clone();
+        if !params.persist_state {
+            net.reset();
+        }
+        let lif = Lif::new(params);
+        let mut t = SpikeTrace {
+            input_potential: Vec::new(),
+            hidden_potential: Vec::new(),
+            output_potential: Vec::new(),
+            input_spikes: Vec::new(),
+            hidden_spikes: Vec::new(),
+            output_spikes: Vec::new(),
+            activation: Activation::default(),
+        };
+        let mut counts = [0u64; OUTPUTS];
+        for _ in 0..params.network_steps {
+            // The input neurons' spikes this step, from the same update rule.
+            let (m_in, _, _) = net.potentials();
+            let spikes_in: Vec<bool> = m_in
+                .iter()
+                .zip(input)
+                .map(|(&m, &x)| {
+                    let mut m = m;
+                    lif.step(&mut m, x) != 0
+                })
+                .collect();
+            let out = net.run_general(input, lif, 1);
+            for (c, o) in counts.iter_mut().zip(out) {
+                *c += o;
+            }
+            let (m_in, m_hidden, m_out) = net.potentials();
+            t.input_potential.push(m_in.to_vec());
+            t.hidden_potential.push(m_hidden.to_vec());
+            t.output_potential.push(m_out.to_vec());
+            t.input_spikes.push(spikes_in);
+            let l = net.layout();
+            t.hidden_spikes.push(
+                net.buf[l.s_prev()..l.scratch()]
+                    .iter()
+                    .map(|m| m.to_bits() != 0)
+                    .collect(),
+            );
+            t.output_spikes.push(out.iter().map(|&o| o != 0).collect());
+        }
+        t.activation = activation(counts, params);
+        t
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -901,5 +984,49 @@ mod tests {
         let (m_in, m_hidden, m_out) = net.potentials();
         assert!(m_in.iter().chain(m_hidden).chain(m_out).all(|&m| m == 0.0));
         assert!(net.prev_masks().iter().all(|&s| s == 0));
+    }
+
+    /// The trace's outputs, spike counts and final potentials are those of
+    /// `activate`, for small and large hidden layers, with and without
+    /// persistent state; the traced network is untouched.
+    #[test]
+    fn trace_agrees_with_activate() {
+        let mut rng = rng_from_seed(11);
+        let mut spiked = [false; 2];
+        for (h, persist) in [(1, true), (3, false), (5, true), (20, true)] {
+            let mut net = Spiking::from_parts(
+                2,
+                (0..h).map(|j| if j % 3 == 2 { I } else { E }).collect(),
+                (0..2 * h).map(|_| Some(rng.gen_range(0.0..1.0))).collect(),
+                (0..h * h).map(|_| Some(rng.gen_range(0.0..1.0))).collect(),
+                (0..3 * h).map(|_| Some(rng.gen_range(0.0..1.0))).collect(),
+                rates(),
+            )
+            .unwrap();
+            let params = NetParams {
+                persist_state: persist,
+                ..NetParams::default()
+            };
+            for input in [[0.9, 0.1], [0.3, 0.7], [1.0, 1.0]] {
+                let before = net.clone();
+                let t = net.trace_activation(&input, &params);
+                assert_eq!(bits(net.potentials().1), bits(before.potentials().1));
+                assert_eq!(t.hidden_spikes.len(), params.network_steps);
+                let got = net.activate(&input, &params);
+                assert_eq!(t.activation, got, "h = {h}");
+                let (m_in, m_h, m_out) = net.potentials();
+                let last = params.network_steps - 1;
+                assert_eq!(bits(m_in), bits(&t.input_potential[last]));
+                assert_eq!(bits(m_h), bits(&t.hidden_potential[last]));
+                assert_eq!(bits(m_out), bits(&t.output_potential[last]));
+                assert_eq!(t.hidden_spikes[last].len(), h);
+                for spikes in &t.input_spikes {
+                    assert_eq!(spikes.len(), 2);
+                }
+                spiked[0] |= t.hidden_spikes.iter().flatten().any(|&s| s);
+                spiked[1] |= t.output_spikes.iter().flatten().any(|&s| s);
+            }
+        }
+        assert_eq!(spiked, [true, true], "the cases exercise no spikes");
     }
 }

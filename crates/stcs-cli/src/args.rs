@@ -36,6 +36,9 @@ pub enum Command {
     /// seeds, in parallel and resumable; write a comparison table
     /// (`sweep.md`, `sweep.csv`) and the cells' macro-step curves.
     Sweep(SweepArgs),
+    /// Draw one evolved spiking classifier (Fig. 1 style): its neurons and
+    /// connections, and the spikes and membrane traces of one activation.
+    ShowClassifier(ShowClassifierArgs),
 }
 
 /// Settings of a run that the command line may override.
@@ -237,4 +240,28 @@ pub struct SweepDirArgs {
     /// Testing aid, as for `stcs sweep`.
     #[arg(long, hide = true)]
     pub stop_after_trials: Option<u64>,
+}
+
+/// `stcs show-classifier`.
+#[derive(Debug, Args)]
+pub struct ShowClassifierArgs {
+    /// The run directory (finished: population.json; else the checkpoint).
+    pub dir: PathBuf,
+    /// The repeat.
+    #[arg(long, default_value_t = 0)]
+    pub repeat: u64,
+    /// Rank by fitness x numerosity, 1 = highest.
+    #[arg(long, default_value_t = 1)]
+    pub rank: usize,
+    /// The network input, comma-separated, scaled to [0, 1] (default: the
+    /// scaled observation of a random start drawn with `--seed`).
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub input: Vec<f64>,
+    /// Seed of the random start.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Output file stem; `.svg` and `.png` are written (default
+    /// `DIR/classifier/repeat-<k>-rank-<r>`).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }

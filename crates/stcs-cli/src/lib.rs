@@ -15,6 +15,8 @@
 //! - [`report`]: figures and Table-1-style summaries of one or two runs;
 //! - [`replay`]: learned paths from saved snapshots;
 //! - [`trace`]: an environment stepped under fixed actions;
+//! - [`show_classifier`]: a Fig. 1-style picture of one evolved spiking
+//!   classifier and one of its activations;
 //! - [`sweep`]: grids and lists of cells over config keys and seeds, one
 //!   pool of jobs, a comparison table with Welch P values;
 //! - [`args`]: the command line, as clap parses it.
@@ -29,6 +31,7 @@ pub mod output;
 pub mod replay;
 pub mod report;
 pub mod runner;
+pub mod show_classifier;
 pub mod sweep;
 pub mod trace;
 

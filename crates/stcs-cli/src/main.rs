@@ -9,8 +9,8 @@ use anyhow::{bail, Context, Result};
 use args::{Cli, Command, ConfigArgs, RunArgs};
 use clap::Parser;
 use config::{Overrides, Source};
-use stcs_cli::sweep;
 use stcs_cli::{args, config, engine, output, replay, report, runner, trace, with_engine};
+use stcs_cli::{show_classifier, sweep};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -84,6 +84,26 @@ fn run(cli: Cli) -> Result<ExitCode> {
             eprintln!("replay written to {} and {}", svg.display(), png.display());
         }
         Command::Sweep(a) => sweep_cmd(a)?,
+        Command::ShowClassifier(a) => {
+            let req = show_classifier::Request {
+                out: a.out.clone().unwrap_or_else(|| {
+                    a.dir
+                        .join("classifier")
+                        .join(format!("repeat-{}-rank-{}", a.repeat, a.rank))
+                }),
+                dir: a.dir,
+                repeat: a.repeat,
+                rank: a.rank,
+                input: (!a.input.is_empty()).then_some(a.input),
+                seed: a.seed,
+            };
+            let (svg, png) = show_classifier::show(&req)?;
+            eprintln!(
+                "classifier drawn to {} and {}",
+                svg.display(),
+                png.display()
+            );
+        }
     }
     Ok(ExitCode::SUCCESS)
 }

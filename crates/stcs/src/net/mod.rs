@@ -88,7 +88,7 @@ mod spiking;
 
 pub use genome::{Genome, GenomeError, GenomeKind, NeuronKind, OUTPUTS};
 pub use mlp::Mlp;
-pub use spiking::Spiking;
+pub use spiking::{SpikeTrace, Spiking};
 
 use rand::Rng;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};

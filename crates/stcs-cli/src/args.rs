@@ -39,6 +39,9 @@ pub enum Command {
     /// Draw one evolved spiking classifier (Fig. 1 style): its neurons and
     /// connections, and the spikes and membrane traces of one activation.
     ShowClassifier(ShowClassifierArgs),
+    /// Run every experiment of the paper (8 presets), resumable, then write
+    /// its figures, Table 1 and `paper.md` (the claims against this run).
+    Paper(PaperArgs),
 }
 
 /// Settings of a run that the command line may override.
@@ -264,4 +267,29 @@ pub struct ShowClassifierArgs {
     /// `DIR/classifier/repeat-<k>-rank-<r>`).
     #[arg(long, value_name = "FILE")]
     pub out: Option<PathBuf>,
+}
+
+/// `stcs paper`.
+#[derive(Debug, Args)]
+pub struct PaperArgs {
+    /// Output directory; rerunning the same command continues it.
+    #[arg(long, default_value = "paper")]
+    pub out: PathBuf,
+    /// Repeats per experiment (default: each preset's, 10).
+    #[arg(long, value_name = "K")]
+    pub repeats: Option<u64>,
+    /// Trials as a fraction of each preset's, in (0, 1]: 0.02 rehearses the
+    /// whole pipeline.
+    #[arg(long, value_name = "F", default_value_t = 1.0)]
+    pub trials_scale: f64,
+    /// Worker threads (default: all cores); results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No per-job log lines.
+    #[arg(long)]
+    pub quiet: bool,
+    /// Testing aid: stop every repeat after this many trials as if
+    /// interrupted (checkpoints written; rerun to continue).
+    #[arg(long, hide = true)]
+    pub stop_after_trials: Option<u64>,
 }

@@ -12,6 +12,8 @@
 //! - [`runner`]: repeats in parallel into a run directory, with checkpoints
 //!   and resume;
 //! - [`output`]: atomic writes and the metrics CSV;
+//! - [`paper`]: every experiment of the paper, its figures, Table 1 and
+//!   the claim table;
 //! - [`report`]: figures and Table-1-style summaries of one or two runs;
 //! - [`replay`]: learned paths from saved snapshots;
 //! - [`trace`]: an environment stepped under fixed actions;
@@ -28,6 +30,7 @@ pub mod args;
 pub mod config;
 pub mod engine;
 pub mod output;
+pub mod paper;
 pub mod replay;
 pub mod report;
 pub mod runner;

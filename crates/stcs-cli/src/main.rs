@@ -10,7 +10,7 @@ use args::{Cli, Command, ConfigArgs, RunArgs};
 use clap::Parser;
 use config::{Overrides, Source};
 use stcs_cli::{args, config, engine, output, replay, report, runner, trace, with_engine};
-use stcs_cli::{show_classifier, sweep};
+use stcs_cli::{paper, show_classifier, sweep};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -84,6 +84,27 @@ fn run(cli: Cli) -> Result<ExitCode> {
             eprintln!("replay written to {} and {}", svg.display(), png.display());
         }
         Command::Sweep(a) => sweep_cmd(a)?,
+        Command::Paper(a) => {
+            check_threads(a.threads)?;
+            ctrlc::set_handler(|| {
+                runner::INTERRUPTED.store(true, std::sync::atomic::Ordering::Relaxed)
+            })
+            .context("cannot install the Ctrl-C handler")?;
+            let req = paper::Request {
+                out: a.out.clone(),
+                repeats: a.repeats,
+                trials_scale: a.trials_scale,
+                threads: a.threads,
+                quiet: a.quiet,
+                stop_after: a.stop_after_trials,
+            };
+            if !paper::paper(&req)? {
+                bail!(
+                    "stopped before the end; checkpoints are written: rerun the same command to continue"
+                );
+            }
+            eprintln!("paper written to {}", a.out.join("paper.md").display());
+        }
         Command::ShowClassifier(a) => {
             let req = show_classifier::Request {
                 out: a.out.clone().unwrap_or_else(|| {

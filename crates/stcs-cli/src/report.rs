@@ -107,7 +107,8 @@ pub const COLORS: [RGBColor; 8] = [
     RGBColor(0x17, 0xbe, 0xcf),
 ];
 
-fn draw<DB: DrawingBackend>(
+/// Draw one panel (the mean lines, their ±1 sd bands, a legend) on `root`.
+pub fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, Shift>,
     title: &str,
     y_label: &str,

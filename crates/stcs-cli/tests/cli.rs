@@ -4,6 +4,7 @@ mod cli {
     pub mod bad_input;
     pub mod common;
     pub mod config;
+    pub mod paper;
     pub mod replay;
     pub mod robot;
     pub mod run;

@@ -1,0 +1,206 @@
+//! `stcs paper` at a tiny scale, and `stcs show-classifier`.
+
+use super::common::*;
+
+const PRESETS: [&str; 8] = [
+    "grid-0.005",
+    "grid-0.005-mlp",
+    "grid-0.05",
+    "grid-0.05-mlp",
+    "robot",
+    "robot-mlp",
+    "mountain-car",
+    "mountain-car-mlp",
+];
+
+fn paper_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut a = vec![
+        "paper",
+        "--out",
+        out,
+        "--trials-scale",
+        "0.002",
+        "--repeats",
+        "2",
+        "--threads",
+        "2",
+        "--quiet",
+    ];
+    a.extend_from_slice(extra);
+    a
+}
+
+/// The whole pipeline at 0.2 % of the trials: interrupted, rerun to the
+/// end, equal to an uninterrupted run; every figure, Table 1 with P values
+/// and the claim table are written.
+#[test]
+fn paper_pipeline_resumes_and_writes_every_report() {
+    let t = tempfile::tempdir().unwrap();
+    ok(t.path(), &paper_args("a", &[]));
+    fails(
+        t.path(),
+        &paper_args("b", &["--stop-after-trials", "4"]),
+        "rerun the same command",
+    );
+    assert!(!t.path().join("b/paper.md").exists());
+    ok(t.path(), &paper_args("b", &[]));
+    for p in PRESETS {
+        for k in 0..2 {
+            let f = |d: &str| {
+                t.path()
+                    .join(format!("{d}/runs/{p}/repeat-{k}/metrics.csv"))
+            };
+            assert_eq!(
+                metrics_without_elapsed(&f("a")),
+                metrics_without_elapsed(&f("b")),
+                "{p} repeat {k}"
+            );
+        }
+    }
+    let a = t.path().join("a");
+    for fig in [
+        "fig1-classifier",
+        "fig2-mountain-car",
+        "fig3-grid-0.05",
+        "fig4-grid-0.005",
+        "fig5-robot",
+        "fig6-robot-paths",
+    ] {
+        for ext in ["svg", "png"] {
+            let f = a.join(format!("figures/{fig}.{ext}"));
+            assert!(
+                std::fs::metadata(&f)
+                    .map(|m| m.len() > 1000)
+                    .unwrap_or(false),
+                "{}",
+                f.display()
+            );
+        }
+    }
+    let t1 = std::fs::read_to_string(a.join("table1.md")).unwrap();
+    for row in [
+        "Stability (trial)",
+        "Exploit macro steps",
+        "Connected hidden neurons",
+        "Connectivity (%)",
+        "Macroclassifiers",
+        "STCS 0.005",
+        "MLP TCS",
+    ] {
+        assert!(t1.contains(row), "`{row}` missing:\n{t1}");
+    }
+    // A P value on every second row of a metric with data in both systems.
+    let ps: Vec<&str> = t1
+        .lines()
+        .filter(|l| l.starts_with("| | "))
+        .filter_map(|l| l.trim_end_matches('|').rsplit('|').next())
+        .map(str::trim)
+        .collect();
+    assert!(
+        ps.iter().filter(|p| p.parse::<f64>().is_ok()).count() >= 10,
+        "{ps:?}"
+    );
+    let md = std::fs::read_to_string(a.join("paper.md")).unwrap();
+    for claim in [
+        "Mountain car: shortest action chains",
+        "Grid 0.005: final exploit macro steps",
+        "Table 1: STCS stability trial",
+        "Robot: exploit macro steps",
+        "(scaled: 0.960)",
+    ] {
+        assert!(md.contains(claim), "`{claim}` missing:\n{md}");
+    }
+    // Another repeat count into the same directory is refused, by key.
+    fails(
+        t.path(),
+        &[
+            "paper",
+            "--out",
+            "a",
+            "--trials-scale",
+            "0.002",
+            "--repeats",
+            "3",
+        ],
+        "repeats",
+    );
+    fails(
+        t.path(),
+        &["paper", "--trials-scale", "0"],
+        "--trials-scale",
+    );
+    fails(
+        t.path(),
+        &["paper", "--trials-scale", "1.5"],
+        "--trials-scale",
+    );
+    // show-classifier on the saved runs.
+    ok(
+        t.path(),
+        &[
+            "show-classifier",
+            "a/runs/grid-0.05",
+            "--repeat",
+            "1",
+            "--rank",
+            "2",
+        ],
+    );
+    assert!(a
+        .join("runs/grid-0.05/classifier/repeat-1-rank-2.png")
+        .is_file());
+    ok(
+        t.path(),
+        &[
+            "show-classifier",
+            "a/runs/robot",
+            "--out",
+            "c/robot",
+            "--input",
+            "0.1,0.2,0.3,0.4,0.5,0.6",
+        ],
+    );
+    assert!(t.path().join("c/robot.svg").is_file());
+    fails(
+        t.path(),
+        &["show-classifier", "a/runs/grid-0.05", "--rank", "100000"],
+        "--rank 100000 is out of range",
+    );
+    fails(
+        t.path(),
+        &["show-classifier", "a/runs/grid-0.05-mlp"],
+        "only spiking",
+    );
+    fails(
+        t.path(),
+        &["show-classifier", "a/runs/grid-0.05", "--repeat", "2"],
+        "--repeat 2 is out of range",
+    );
+    fails(
+        t.path(),
+        &["show-classifier", "a/runs/grid-0.05", "--input", "0.5"],
+        "--input has 1 values",
+    );
+}
+
+/// A classifier of an unfinished repeat is read from its checkpoint.
+#[test]
+fn show_classifier_reads_a_checkpoint() {
+    let t = tempfile::tempdir().unwrap();
+    fails(
+        t.path(),
+        &[
+            "run",
+            "smoke",
+            "--quiet",
+            "--out",
+            "r",
+            "--stop-after-trials",
+            "50",
+        ],
+        "resume",
+    );
+    assert!(!t.path().join("r/repeat-0/population.json").exists());
+    ok(t.path(), &["show-classifier", "r", "--out", "pic"]);
+    assert!(t.path().join("pic.png").is_file() && t.path().join("pic.svg").is_file());
+}

@@ -12,6 +12,7 @@ use args::{Cli, Command, ConfigArgs, RunArgs};
 use clap::Parser;
 use config::{Overrides, Source};
 use stcs_cli::{args, config, engine, output, replay, report, runner, slurm, trace, with_engine};
+use stcs_cli::{paper, show_classifier, sweep};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -104,6 +105,45 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Replay(a) => {
             let (svg, png) = replay::replay(&a)?;
             eprintln!("replay written to {} and {}", svg.display(), png.display());
+        }
+        Command::Sweep(a) => sweep_cmd(a)?,
+        Command::Paper(a) => {
+            check_threads(a.threads)?;
+            runner::install_signal_handlers()?;
+            let req = paper::Request {
+                out: a.out.clone(),
+                repeats: a.repeats,
+                trials_scale: a.trials_scale,
+                threads: a.threads,
+                quiet: a.quiet,
+                stop_after: a.stop_after_trials,
+            };
+            if !paper::paper(&req)? {
+                bail!(
+                    "stopped before the end; checkpoints are written: rerun the same command to continue"
+                );
+            }
+            eprintln!("paper written to {}", a.out.join("paper.md").display());
+        }
+        Command::ShowClassifier(a) => {
+            let req = show_classifier::Request {
+                out: a.out.clone().unwrap_or_else(|| {
+                    a.dir
+                        .join("classifier")
+                        .join(format!("repeat-{}-rank-{}", a.repeat, a.rank))
+                }),
+                dir: a.dir,
+                repeat: a.repeat,
+                rank: a.rank,
+                input: (!a.input.is_empty()).then_some(a.input),
+                seed: a.seed,
+            };
+            let (svg, png) = show_classifier::show(&req)?;
+            eprintln!(
+                "classifier drawn to {} and {}",
+                svg.display(),
+                png.display()
+            );
         }
     }
     Ok(ExitCode::SUCCESS)
@@ -282,4 +322,53 @@ fn is_empty_dir(dir: &std::path::Path) -> bool {
     std::fs::read_dir(dir)
         .map(|mut d| d.next().is_none())
         .unwrap_or(false)
+}
+
+/// `stcs sweep`, `stcs sweep resume DIR`, `stcs sweep report DIR`.
+fn sweep_cmd(a: args::SweepArgs) -> Result<()> {
+    use args::SweepAction;
+    let (s, threads, quiet, stop) = match a.action {
+        Some(SweepAction::Report(d)) => {
+            let mut s = sweep::open(&d.dir)?;
+            sweep::set_reporting(&mut s, d.baseline.as_deref(), d.window)?;
+            let md = sweep::write_tables(&s)?;
+            eprintln!("table written to {}", md.display());
+            return Ok(());
+        }
+        Some(SweepAction::Resume(d)) => {
+            check_threads(d.threads)?;
+            let mut s = sweep::open(&d.dir)?;
+            sweep::set_reporting(&mut s, d.baseline.as_deref(), d.window)?;
+            (s, d.threads, d.quiet, d.stop_after_trials)
+        }
+        None => {
+            check_threads(a.threads)?;
+            let req = sweep::Request {
+                config: a.config,
+                grid: a.grid,
+                cells: a.cells,
+                set: a.set,
+                seeds: a.seeds,
+                trials: a.trials,
+                seed: a.seed,
+                baseline: a.baseline,
+                window: a.window,
+                out: a.out.ok_or_else(|| anyhow::anyhow!("--out is required"))?,
+            };
+            let s = sweep::prepare(sweep::plan(&req)?)?;
+            (s, a.threads, a.quiet, a.stop_after_trials)
+        }
+    };
+    runner::install_signal_handlers()?;
+    let finished = sweep::execute(&s, threads, quiet, stop)?;
+    let md = s.dir.join("sweep.md");
+    if !finished {
+        bail!(
+            "stopped before the end; checkpoints are written and {} shows the finished seeds: continue with `stcs sweep resume {}`",
+            md.display(),
+            s.dir.display()
+        );
+    }
+    eprintln!("sweep finished: {}", md.display());
+    Ok(())
 }

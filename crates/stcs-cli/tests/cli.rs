@@ -7,8 +7,10 @@ mod cli {
     pub mod custom;
     pub mod interrupt;
     pub mod merge;
+    pub mod paper;
     pub mod replay;
     pub mod robot;
     pub mod run;
     pub mod slurm;
+    pub mod sweep;
 }

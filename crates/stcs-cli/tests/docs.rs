@@ -225,12 +225,19 @@ fn commands(text: &str) -> Vec<Vec<String>> {
 }
 
 /// Whether a documented command finishes in seconds: listing and printing
-/// configs, optima and traces, the smoke run, and reports and replays of a
-/// run an earlier command in the same page made.
+/// configs, optima and traces, the smoke run, sweep and Slurm scripts, and
+/// reports, replays, sweep reports and classifier pictures of a run an
+/// earlier command in the same page made.
 fn is_quick(words: &[String], dir: &Path) -> bool {
     match words.first().map(String::as_str) {
         Some("presets" | "show-config" | "optimal" | "trace" | "--help") => true,
-        Some("run") => words.get(1).is_some_and(|p| p == "smoke"),
+        Some("run" | "slurm") => words.get(1).is_some_and(|p| p == "smoke"),
+        Some("sweep") => match words.get(1).map(String::as_str) {
+            Some("smoke") => true,
+            Some("report" | "resume") => words.get(2).is_some_and(|d| dir.join(d).is_dir()),
+            _ => false,
+        },
+        Some("show-classifier") => words.get(1).is_some_and(|d| dir.join(d).is_dir()),
         Some("report" | "replay" | "resume") => words.get(1).is_some_and(|d| dir.join(d).is_dir()),
         _ => false,
     }

@@ -27,18 +27,21 @@ fn signal(child: &Child, sig: &str) {
     assert!(st.success(), "kill {sig} failed");
 }
 
-/// result.json without its `elapsed_s` line.
+/// result.json without its timing (`final_row.elapsed_s` and
+/// `phase_seconds`).
 fn result_without_elapsed(path: &Path) -> String {
-    std::fs::read_to_string(path)
-        .unwrap()
-        .lines()
-        .filter(|l| !l.contains("\"elapsed_s\""))
-        .collect::<Vec<_>>()
-        .join("\n")
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let o = v.as_object_mut().unwrap();
+    o.remove("phase_seconds");
+    if let Some(row) = o.get_mut("final_row").and_then(|r| r.as_object_mut()) {
+        row.remove("elapsed_s");
+    }
+    v.to_string()
 }
 
 /// metrics.csv, population.json and result.json of each repeat agree
-/// outside `elapsed_s`.
+/// outside their timing.
 fn same_outputs(a: &Path, b: &Path, repeats: &[u64]) {
     for k in repeats {
         let (ra, rb) = (a.join(format!("repeat-{k}")), b.join(format!("repeat-{k}")));

@@ -19,10 +19,10 @@
 //! Every figure is written as SVG and PNG.
 
 use crate::config::{self, Config, Overrides, Source};
-use crate::output::{create_dir, read_metrics, write_atomic};
-use crate::report::{draw, Line, COLORS};
-use crate::runner::{collect_results, repeat_dir, RepeatResult};
-use crate::sweep::{changed_keys, fmt_p, run_all, RunSpec};
+use crate::output::{create_dir, write_atomic};
+use crate::report::{draw, final_values, fmt_p, metrics_curve, num, pm, Line, COLORS};
+use crate::runner::{collect_results, RepeatResult};
+use crate::sweep::{changed_keys, run_all, RunSpec};
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -157,25 +157,7 @@ fn curve(e: &Exp, column: &str, scale: f64) -> Result<Vec<(f64, f64, f64)>> {
         .iter()
         .position(|n| *n == column)
         .ok_or_else(|| anyhow!("internal: no column {column}"))?;
-    let mut by_trial: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
-    for k in 0..e.config.repeats {
-        let path = repeat_dir(&e.dir, k).join("metrics.csv");
-        if !path.exists() {
-            continue;
-        }
-        for row in read_metrics(&path)? {
-            if let (Some(t), Some(v)) = (row[0], row[c]) {
-                by_trial.entry(t as u64).or_default().push(v * scale);
-            }
-        }
-    }
-    Ok(by_trial
-        .into_iter()
-        .map(|(t, v)| {
-            let s = mean_sd(&v);
-            (t as f64, s.mean, s.sd)
-        })
-        .collect())
+    metrics_curve(&e.dir, e.config.repeats, c, scale)
 }
 
 /// One panel of a composite figure.
@@ -285,38 +267,6 @@ fn grid_figure(dir: &Path, name: &str, step: &str, s: &Exp, m: &Exp) -> Result<(
     )
 }
 
-/// Final values of a metric over finished repeats (`stability_trial`,
-/// `optimum_trial` or a metrics column), `scale`d.
-fn finals(e: &Exp, key: &str, scale: f64) -> Vec<f64> {
-    e.results
-        .iter()
-        .filter_map(|r| match key {
-            "stability_trial" => r.stability_trial.map(|t| t as f64),
-            "optimum_trial" => r.optimum_trial.map(|t| t as f64),
-            col => r.final_row.and_then(|row| row.value(col)),
-        })
-        .map(|v| v * scale)
-        .collect()
-}
-
-fn num(v: f64) -> String {
-    if !v.is_finite() {
-        "-".into()
-    } else if v.abs() >= 100.0 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.3}")
-    }
-}
-
-fn pm(m: &MeanSd) -> String {
-    if m.n == 0 {
-        "-".into()
-    } else {
-        format!("{} ± {}", num(m.mean), num(m.sd))
-    }
-}
-
 /// Table 1's rows: title, key, scale.
 const TABLE1: &[(&str, &str, f64)] = &[
     ("Stability (trial)", "stability_trial", 1.0),
@@ -333,7 +283,10 @@ fn two_way(title: &str, a: (&str, &Exp), b: (&str, &Exp)) -> String {
         "## {title}\n\n| Metric | System | Average | SD | n | P-value |\n|---|---|---|---|---|---|\n"
     );
     for (name, key, scale) in TABLE1 {
-        let (va, vb) = (finals(a.1, key, *scale), finals(b.1, key, *scale));
+        let (va, vb) = (
+            final_values(&a.1.results, key, *scale),
+            final_values(&b.1.results, key, *scale),
+        );
         let (ma, mb) = (mean_sd(&va), mean_sd(&vb));
         let pv = fmt_p(welch_t_test(&va, &vb).map(|w| w.p));
         s.push_str(&format!(
@@ -489,7 +442,8 @@ fn paper_md(e: &BTreeMap<&str, Exp>) -> Result<String> {
     ));
     s.push_str("Figures: `figures/fig1-classifier`, `fig2-mountain-car`, `fig3-grid-0.05`, `fig4-grid-0.005`, `fig5-robot`, `fig6-robot-paths` (SVG and PNG); Table 1: `table1.md`.\n\n");
     s.push_str("| claim | paper | ours |\n|---|---|---|\n");
-    let v = |x: &str, key: &str, sc: f64| -> MeanSd { mean_sd(&finals(&e[x], key, sc)) };
+    let v =
+        |x: &str, key: &str, sc: f64| -> MeanSd { mean_sd(&final_values(&e[x].results, key, sc)) };
     let with_n = |m: MeanSd, of: usize| -> String {
         if m.n < of {
             format!("{} ({}/{of})", pm(&m), m.n)
@@ -499,7 +453,13 @@ fn paper_md(e: &BTreeMap<&str, Exp>) -> Result<String> {
     };
     let n = |x: &str| e[x].results.len();
     let p = |x: &str, y: &str, key: &str, sc: f64| -> String {
-        fmt_p(welch_t_test(&finals(&e[x], key, sc), &finals(&e[y], key, sc)).map(|w| w.p))
+        fmt_p(
+            welch_t_test(
+                &final_values(&e[x].results, key, sc),
+                &final_values(&e[y].results, key, sc),
+            )
+            .map(|w| w.p),
+        )
     };
     let trial = |t: f64| -> String {
         if scale < 1.0 {

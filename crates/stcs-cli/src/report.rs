@@ -14,7 +14,7 @@ use crate::runner::{repeat_dir, RepeatResult};
 use anyhow::{anyhow, bail, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
-use stcs::experiment::{mean_sd, welch_t_test, METRICS_COLUMNS};
+use stcs::experiment::{mean_sd, welch_t_test, MeanSd, METRICS_COLUMNS};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -453,7 +453,9 @@ const TABLE: &[(&str, &str, f64)] = &[
     ("Mean error", "mean_error", 1.0),
 ];
 
-fn values(results: &[RepeatResult], key: &str, scale: f64) -> Vec<f64> {
+/// Final values of a metric over finished repeats (`stability_trial`,
+/// `optimum_trial` or a metrics column), `scale`d.
+pub fn final_values(results: &[RepeatResult], key: &str, scale: f64) -> Vec<f64> {
     results
         .iter()
         .filter_map(|r| match key {
@@ -465,7 +467,9 @@ fn values(results: &[RepeatResult], key: &str, scale: f64) -> Vec<f64> {
         .collect()
 }
 
-fn fmt(v: f64) -> String {
+/// A number as the tables print it: `-` if not finite, one decimal from
+/// 100 up, else three.
+pub fn num(v: f64) -> String {
     if !v.is_finite() {
         "-".into()
     } else if v.abs() >= 100.0 {
@@ -473,6 +477,53 @@ fn fmt(v: f64) -> String {
     } else {
         format!("{v:.3}")
     }
+}
+
+/// `mean ± sd` as the tables print it (`-` over no values).
+pub fn pm(m: &MeanSd) -> String {
+    if m.n == 0 {
+        "-".into()
+    } else {
+        format!("{} ± {}", num(m.mean), num(m.sd))
+    }
+}
+
+/// A P value as the tables print it.
+pub fn fmt_p(p: Option<f64>) -> String {
+    match p {
+        Some(p) if p < 1e-3 => format!("{p:.2e}"),
+        Some(p) => format!("{p:.3}"),
+        None => "-".into(),
+    }
+}
+
+/// `(trial, mean, sd)` over the repeats `0..repeats` of the run directory
+/// `dir` that have a `metrics.csv`, of metrics column `c`, `scale`d.
+pub fn metrics_curve(
+    dir: &Path,
+    repeats: u64,
+    c: usize,
+    scale: f64,
+) -> Result<Vec<(f64, f64, f64)>> {
+    let mut by_trial: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for k in 0..repeats {
+        let path = repeat_dir(dir, k).join("metrics.csv");
+        if !path.exists() {
+            continue;
+        }
+        for row in read_metrics(&path)? {
+            if let (Some(t), Some(v)) = (row[0], row[c]) {
+                by_trial.entry(t as u64).or_default().push(v * scale);
+            }
+        }
+    }
+    Ok(by_trial
+        .into_iter()
+        .map(|(t, v)| {
+            let s = mean_sd(&v);
+            (t as f64, s.mean, s.sd)
+        })
+        .collect())
 }
 
 fn summary_md(runs: &[Run]) -> String {
@@ -500,16 +551,12 @@ fn summary_md(runs: &[Run]) -> String {
     for (title, key, scale) in TABLE {
         let samples: Vec<Vec<f64>> = runs
             .iter()
-            .map(|r| values(&r.results, key, *scale))
+            .map(|r| final_values(&r.results, key, *scale))
             .collect();
         for (i, r) in runs.iter().enumerate() {
             let m = mean_sd(&samples[i]);
             let p = if i == 1 {
-                match welch_t_test(&samples[0], &samples[1]) {
-                    Some(w) if w.p < 1e-3 => format!("{:.2e}", w.p),
-                    Some(w) => format!("{:.3}", w.p),
-                    None => "-".into(),
-                }
+                fmt_p(welch_t_test(&samples[0], &samples[1]).map(|w| w.p))
             } else {
                 String::new()
             };
@@ -517,8 +564,8 @@ fn summary_md(runs: &[Run]) -> String {
             s.push_str(&format!(
                 "| {metric} | {} | {} | {} | {}/{} | {p} |\n",
                 r.label,
-                fmt(m.mean),
-                fmt(m.sd),
+                num(m.mean),
+                num(m.sd),
                 m.n,
                 r.results.len()
             ));

@@ -26,12 +26,13 @@
 use crate::config::{self, load_run_config, Config, Overrides, Source};
 use crate::engine::RunEngine;
 use crate::output::{create_dir, read_metrics, write_atomic};
-use crate::report::{panel, Line, COLORS};
+pub use crate::report::fmt_p;
+use crate::report::{metrics_curve, panel, pm, Line, COLORS};
 use crate::runner::{self, collect_results, repeat_dir, Plan, RepeatResult};
 use anyhow::{anyhow, bail, Context, Result};
 use plotters::style::RGBColor;
 use serde::{Deserialize, Serialize};
-use stcs::experiment::{mean_sd, welch_t_test, MeanSd, METRICS_COLUMNS};
+use stcs::experiment::{mean_sd, welch_t_test, METRICS_COLUMNS};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -886,33 +887,6 @@ const COLUMNS: &[Column] = &[
     ("wall s", "wall_s", |v| v.wall_s, false),
 ];
 
-fn num(v: f64) -> String {
-    if !v.is_finite() {
-        "-".into()
-    } else if v.abs() >= 100.0 {
-        format!("{v:.1}")
-    } else {
-        format!("{v:.3}")
-    }
-}
-
-fn pm(m: &MeanSd) -> String {
-    if m.n == 0 {
-        "-".into()
-    } else {
-        format!("{} ± {}", num(m.mean), num(m.sd))
-    }
-}
-
-/// A P value as the tables print it.
-pub fn fmt_p(p: Option<f64>) -> String {
-    match p {
-        Some(p) if p < 1e-3 => format!("{p:.2e}"),
-        Some(p) => format!("{p:.3}"),
-        None => "-".into(),
-    }
-}
-
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
         format!("\"{}\"", s.replace('"', "\"\""))
@@ -951,23 +925,8 @@ pub fn color(i: usize) -> RGBColor {
 /// `(trial, mean over seeds, 0)` of exploit macro steps, from every repeat
 /// with metrics on disk.
 fn macro_curve(dir: &Path, config: &Config) -> Result<Vec<(f64, f64, f64)>> {
-    let c = col("exploit_macro_steps");
-    let mut by_trial: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
-    for k in 0..config.repeats {
-        let path = repeat_dir(dir, k).join("metrics.csv");
-        if !path.exists() {
-            continue;
-        }
-        for row in read_metrics(&path)? {
-            if let (Some(t), Some(v)) = (row[0], row[c]) {
-                by_trial.entry(t as u64).or_default().push(v);
-            }
-        }
-    }
-    Ok(by_trial
-        .into_iter()
-        .map(|(t, v)| (t as f64, mean_sd(&v).mean, 0.0))
-        .collect())
+    let curve = metrics_curve(dir, config.repeats, col("exploit_macro_steps"), 1.0)?;
+    Ok(curve.into_iter().map(|(t, m, _)| (t, m, 0.0)).collect())
 }
 
 /// Write `sweep.md`, `sweep.csv`, `sweep-seeds.csv` and `macro-steps.svg`/`.png`

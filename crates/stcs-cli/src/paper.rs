@@ -461,6 +461,15 @@ fn paper_md(e: &BTreeMap<&str, Exp>) -> Result<String> {
             .map(|w| w.p),
         )
     };
+    // `pm(x) / pm(y), P p(x, y)` of one metric.
+    let versus = |x: &str, y: &str, key: &str, sc: f64| -> String {
+        format!(
+            "{} / {}, P {}",
+            pm(&v(x, key, sc)),
+            pm(&v(y, key, sc)),
+            p(x, y, key, sc)
+        )
+    };
     let trial = |t: f64| -> String {
         if scale < 1.0 {
             format!("{t:.0} (scaled: {})", num(t * scale))
@@ -502,22 +511,12 @@ fn paper_md(e: &BTreeMap<&str, Exp>) -> Result<String> {
     row(
         "Grid 0.05: hidden neurons, STCS / MLP (not significant)",
         "2.4 / 2.09",
-        format!(
-            "{} / {}, P {}",
-            pm(&v("grid-0.05", "hidden_neurons", 1.0)),
-            pm(&v("grid-0.05-mlp", "hidden_neurons", 1.0)),
-            p("grid-0.05", "grid-0.05-mlp", "hidden_neurons", 1.0)
-        ),
+        versus("grid-0.05", "grid-0.05-mlp", "hidden_neurons", 1.0),
     );
     row(
         "Grid 0.05: connectivity (%), STCS / MLP (not significant)",
         "81 / 84",
-        format!(
-            "{} / {}, P {}",
-            pm(&v("grid-0.05", "connectivity", 100.0)),
-            pm(&v("grid-0.05-mlp", "connectivity", 100.0)),
-            p("grid-0.05", "grid-0.05-mlp", "connectivity", 100.0)
-        ),
+        versus("grid-0.05", "grid-0.05-mlp", "connectivity", 100.0),
     );
     let rate_range = |x: &str| -> String {
         let m: Vec<f64> = ["mu", "tau", "psi", "omega"]
@@ -540,12 +539,7 @@ fn paper_md(e: &BTreeMap<&str, Exp>) -> Result<String> {
     row(
         "Grid 0.005: final exploit macro steps, STCS / MLP (P < 0.05)",
         "1.35 / 1.48",
-        format!(
-            "{} / {}, P {}",
-            pm(&v("grid-0.005", "exploit_macro_steps", 1.0)),
-            pm(&v("grid-0.005-mlp", "exploit_macro_steps", 1.0)),
-            p("grid-0.005", "grid-0.005-mlp", "exploit_macro_steps", 1.0)
-        ),
+        versus("grid-0.005", "grid-0.005-mlp", "exploit_macro_steps", 1.0),
     );
     row(
         "Grid 0.005: stability trial, STCS / MLP (MLP never)",
@@ -562,22 +556,12 @@ fn paper_md(e: &BTreeMap<&str, Exp>) -> Result<String> {
     row(
         "Grid 0.005: hidden neurons, STCS / MLP (P < 0.05)",
         "2.51 / 2.76",
-        format!(
-            "{} / {}, P {}",
-            pm(&v("grid-0.005", "hidden_neurons", 1.0)),
-            pm(&v("grid-0.005-mlp", "hidden_neurons", 1.0)),
-            p("grid-0.005", "grid-0.005-mlp", "hidden_neurons", 1.0)
-        ),
+        versus("grid-0.005", "grid-0.005-mlp", "hidden_neurons", 1.0),
     );
     row(
         "Grid 0.005: connectivity (%), STCS / MLP (not significant)",
         "82.98 / 85.8",
-        format!(
-            "{} / {}, P {}",
-            pm(&v("grid-0.005", "connectivity", 100.0)),
-            pm(&v("grid-0.005-mlp", "connectivity", 100.0)),
-            p("grid-0.005", "grid-0.005-mlp", "connectivity", 100.0)
-        ),
+        versus("grid-0.005", "grid-0.005-mlp", "connectivity", 100.0),
     );
     for (r, paper) in [
         ("mu", "0.416 / 0.425"),
@@ -588,12 +572,7 @@ fn paper_md(e: &BTreeMap<&str, Exp>) -> Result<String> {
         row(
             &format!("Grid 0.005: final {r}, STCS / MLP (P < 0.05)"),
             paper,
-            format!(
-                "{} / {}, P {}",
-                pm(&v("grid-0.005", r, 1.0)),
-                pm(&v("grid-0.005-mlp", r, 1.0)),
-                p("grid-0.005", "grid-0.005-mlp", r, 1.0)
-            ),
+            versus("grid-0.005", "grid-0.005-mlp", r, 1.0),
         );
     }
     for (name, key, sc, paper) in [

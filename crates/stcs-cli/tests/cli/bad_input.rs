@@ -97,18 +97,7 @@ fn output_directory_is_a_file() {
 #[test]
 fn truncated_checkpoint() {
     let t = tempfile::tempdir().unwrap();
-    let _ = stcs(
-        t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "r",
-            "--stop-after-trials",
-            "50",
-        ],
-    );
+    let _ = stcs(t.path(), &run_args("r", &["--stop-after-trials", "50"]));
     let ckpt = t.path().join("r/repeat-0/checkpoint.json");
     let text = std::fs::read(&ckpt).unwrap();
     std::fs::write(&ckpt, &text[..text.len() / 2]).unwrap();

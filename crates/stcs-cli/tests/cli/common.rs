@@ -45,3 +45,32 @@ pub fn metrics_without_elapsed(path: &Path) -> String {
         .collect::<Vec<_>>()
         .join("\n")
 }
+
+/// The arguments of a quiet smoke run into `out`, then `extra`.
+pub fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
+    let mut args = vec!["run", "smoke", "--quiet", "--out", out];
+    args.extend_from_slice(extra);
+    args
+}
+
+/// A quiet smoke run into `out`, then `extra`; asserts success.
+pub fn run(dir: &Path, out: &str, extra: &[&str]) {
+    ok(dir, &run_args(out, extra));
+}
+
+/// A file's text; panics naming the file.
+pub fn read(p: &Path) -> String {
+    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+}
+
+/// The presets `stcs paper` runs.
+pub const PAPER_PRESETS: [&str; 8] = [
+    "grid-0.005",
+    "grid-0.005-mlp",
+    "grid-0.05",
+    "grid-0.05-mlp",
+    "robot",
+    "robot-mlp",
+    "mountain-car",
+    "mountain-car-mlp",
+];

@@ -184,7 +184,7 @@ fn sigkill_at_random_moments_then_resume_is_bit_identical() {
 #[test]
 fn resuming_after_a_config_edit_is_refused_unless_accepted() {
     let t = tempfile::tempdir().unwrap();
-    ok(t.path(), &["run", "smoke", "--quiet", "--out", "full"]);
+    run(t.path(), "full", &[]);
     let stop = ["run", "smoke", "--quiet", "--stop-after-trials", "37"];
     let out = stcs(t.path(), &[&stop[..], &["--out", "part"]].concat());
     assert_eq!(
@@ -209,15 +209,7 @@ fn resuming_after_a_config_edit_is_refused_unless_accepted() {
     assert!(line.contains("--accept-config-change"), "{line}");
     fails(
         t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "part",
-            "--repeat-index",
-            "0",
-        ],
+        &run_args("part", &["--repeat-index", "0"]),
         "different config (changed: engine.population, seed)",
     );
     std::fs::write(&config, format!("# a note\n{text}")).unwrap();
@@ -312,30 +304,8 @@ fn concurrent_repeat_index_processes_share_a_run_directory() {
         .collect();
     assert!(stray.is_empty(), "temporary files left: {stray:?}");
     // A repeat run alone leaves summary.json to the last finisher.
-    ok(
-        t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "one",
-            "--repeat-index",
-            "0",
-        ],
-    );
+    ok(t.path(), &run_args("one", &["--repeat-index", "0"]));
     assert!(!t.path().join("one/summary.json").exists());
-    ok(
-        t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "one",
-            "--repeat-index",
-            "1",
-        ],
-    );
+    ok(t.path(), &run_args("one", &["--repeat-index", "1"]));
     assert!(t.path().join("one/summary.json").is_file());
 }

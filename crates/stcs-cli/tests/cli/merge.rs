@@ -5,12 +5,6 @@
 use super::common::*;
 use std::path::Path;
 
-fn run(dir: &Path, out: &str, extra: &[&str]) {
-    let mut args = vec!["run", "smoke", "--quiet", "--out", out];
-    args.extend_from_slice(extra);
-    ok(dir, &args);
-}
-
 /// The table of `DIR/report/summary.md` with the run's label blanked.
 fn table(dir: &Path, label: &str) -> Vec<String> {
     std::fs::read_to_string(dir.join("report/summary.md"))

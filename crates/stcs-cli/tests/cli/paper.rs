@@ -2,17 +2,6 @@
 
 use super::common::*;
 
-const PRESETS: [&str; 8] = [
-    "grid-0.005",
-    "grid-0.005-mlp",
-    "grid-0.05",
-    "grid-0.05-mlp",
-    "robot",
-    "robot-mlp",
-    "mountain-car",
-    "mountain-car-mlp",
-];
-
 fn paper_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     let mut a = vec![
         "paper",
@@ -44,7 +33,7 @@ fn paper_pipeline_resumes_and_writes_every_report() {
     );
     assert!(!t.path().join("b/paper.md").exists());
     ok(t.path(), &paper_args("b", &[]));
-    for p in PRESETS {
+    for p in PAPER_PRESETS {
         for k in 0..2 {
             let f = |d: &str| {
                 t.path()
@@ -189,15 +178,7 @@ fn show_classifier_reads_a_checkpoint() {
     let t = tempfile::tempdir().unwrap();
     fails(
         t.path(),
-        &[
-            "run",
-            "smoke",
-            "--quiet",
-            "--out",
-            "r",
-            "--stop-after-trials",
-            "50",
-        ],
+        &run_args("r", &["--stop-after-trials", "50"]),
         "resume",
     );
     assert!(!t.path().join("r/repeat-0/population.json").exists());

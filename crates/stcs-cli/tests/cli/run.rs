@@ -5,17 +5,6 @@ use std::path::Path;
 
 const HEADER: &str = "trial,exploit_macro_steps,exploit_agent_steps,static_macro_steps,static_agent_steps,macroclassifiers,numerosity,hidden_neurons,connected_hidden_neurons,connectivity,mu,tau,psi,omega,mean_error,action_switches,covering_failures,empty_match_sets,elapsed_s";
 
-/// The arguments of a quiet smoke run into `out`, then `extra`.
-fn run_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
-    let mut args = vec!["run", "smoke", "--quiet", "--out", out];
-    args.extend_from_slice(extra);
-    args
-}
-
-fn run(dir: &Path, out: &str, extra: &[&str]) {
-    ok(dir, &run_args(out, extra));
-}
-
 fn same_results(dir: &Path, a: &str, b: &str, repeats: &[u64]) {
     for k in repeats {
         let ma = metrics_without_elapsed(&dir.join(format!("{a}/repeat-{k}/metrics.csv")));

@@ -3,13 +3,8 @@
 //! records its arguments). scripts/slurm-test.sh runs them on a real Slurm.
 
 use super::common::*;
-use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Duration;
-
-fn read(p: &Path) -> String {
-    std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
 
 #[test]
 fn slurm_writes_an_array_a_report_job_and_a_submit_script() {
@@ -131,19 +126,9 @@ fn slurm_paper_writes_one_array_per_preset_and_one_report() {
     let p = t.path();
     let stdout = ok(p, &["slurm", "paper", "--out", "paper", "--repeats", "2"]);
     let root = p.join("paper").canonicalize().unwrap();
-    let presets = [
-        "mountain-car",
-        "mountain-car-mlp",
-        "grid-0.05",
-        "grid-0.05-mlp",
-        "grid-0.005",
-        "grid-0.005-mlp",
-        "robot",
-        "robot-mlp",
-    ];
     let submit = read(&root.join("slurm/submit.sh"));
     let report = read(&root.join("slurm/report.sbatch"));
-    for name in presets {
+    for name in PAPER_PRESETS {
         assert!(root.join(name).join("config.toml").is_file(), "{name}");
         let array = read(&root.join(format!("slurm/array-{name}.sbatch")));
         assert!(array.contains("#SBATCH --array=0-1"), "{name}");

@@ -36,10 +36,6 @@ fn grid_args<'a>(out: &'a str, extra: &[&'a str]) -> Vec<&'a str> {
     a
 }
 
-fn read(path: &Path) -> String {
-    std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
 /// Every cell's repeats have the same metrics (outside `elapsed_s`) and
 /// populations in sweeps `a` and `b`.
 fn same_sweep(dir: &Path, a: &str, b: &str) {

@@ -266,16 +266,24 @@ pub struct SweepArgs {
     /// The sweep directory; rerunning the same command continues it.
     #[arg(long, required = true)]
     pub out: Option<PathBuf>,
+    /// Worker threads and log lines.
+    #[command(flatten)]
+    pub jobs: JobArgs,
+    /// Testing aid: stop every repeat after this many trials as if
+    /// interrupted (checkpoints written; rerun or `sweep resume` continues).
+    #[arg(long, hide = true)]
+    pub stop_after_trials: Option<u64>,
+}
+
+/// The worker threads and log lines of `stcs sweep` and `stcs paper`.
+#[derive(Debug, Args)]
+pub struct JobArgs {
     /// Worker threads (default: all cores); results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
     /// No per-job log lines.
     #[arg(long)]
     pub quiet: bool,
-    /// Testing aid: stop every repeat after this many trials as if
-    /// interrupted (checkpoints written; rerun or `sweep resume` continues).
-    #[arg(long, hide = true)]
-    pub stop_after_trials: Option<u64>,
 }
 
 /// `stcs sweep resume|report`.
@@ -347,12 +355,9 @@ pub struct PaperArgs {
     /// whole pipeline.
     #[arg(long, value_name = "F", default_value_t = 1.0)]
     pub trials_scale: f64,
-    /// Worker threads (default: all cores); results do not depend on it.
-    #[arg(long)]
-    pub threads: Option<usize>,
-    /// No per-job log lines.
-    #[arg(long)]
-    pub quiet: bool,
+    /// Worker threads and log lines.
+    #[command(flatten)]
+    pub jobs: JobArgs,
     /// Testing aid: stop every repeat after this many trials as if
     /// interrupted (checkpoints written; rerun to continue).
     #[arg(long, hide = true)]

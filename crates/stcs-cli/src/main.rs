@@ -108,14 +108,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Sweep(a) => sweep_cmd(a)?,
         Command::Paper(a) => {
-            check_threads(a.threads)?;
+            check_threads(a.jobs.threads)?;
             runner::install_signal_handlers()?;
             let req = paper::Request {
                 out: a.out.clone(),
                 repeats: a.repeats,
                 trials_scale: a.trials_scale,
-                threads: a.threads,
-                quiet: a.quiet,
+                threads: a.jobs.threads,
+                quiet: a.jobs.quiet,
                 stop_after: a.stop_after_trials,
             };
             if !paper::paper(&req)? {
@@ -342,7 +342,7 @@ fn sweep_cmd(a: args::SweepArgs) -> Result<()> {
             (s, d.threads, d.quiet, d.stop_after_trials)
         }
         None => {
-            check_threads(a.threads)?;
+            check_threads(a.jobs.threads)?;
             let req = sweep::Request {
                 config: a.config,
                 grid: a.grid,
@@ -356,7 +356,7 @@ fn sweep_cmd(a: args::SweepArgs) -> Result<()> {
                 out: a.out.ok_or_else(|| anyhow::anyhow!("--out is required"))?,
             };
             let s = sweep::prepare(sweep::plan(&req)?)?;
-            (s, a.threads, a.quiet, a.stop_after_trials)
+            (s, a.jobs.threads, a.jobs.quiet, a.stop_after_trials)
         }
     };
     runner::install_signal_handlers()?;

@@ -10,8 +10,8 @@
 #     checkpoints and requeues itself;
 #  3. once the report job has run, both tasks must have resumed from their
 #     checkpoints, and the merged run must equal a local `stcs run smoke`
-#     bit for bit outside `elapsed_s` (metrics.csv, population.json,
-#     result.json).
+#     bit for bit outside the timing (`elapsed_s`, `phase_seconds`) of
+#     metrics.csv, population.json and result.json.
 #
 # Needs root (see slurm-test-cluster.sh). Uses target/release/stcs (built
 # if missing; STCS_BIN overrides). Prints the time it took. See docs/SLURM.md.
@@ -115,7 +115,14 @@ grep -q '"repeats_finished": 2' "$run/summary.json" || fail "summary.json does n
 say "local reference: stcs run smoke --trials $trials"
 "$stcs" run smoke --trials "$trials" --quiet --out "$work/local" 2>/dev/null
 no_elapsed_csv() { sed 's/,[^,]*$//' "$1"; }
-no_elapsed_json() { grep -v '"elapsed_s"' "$1"; }
+# result.json without its timing: final_row.elapsed_s and phase_seconds.
+no_elapsed_json() {
+  python3 -c 'import json, sys
+r = json.load(open(sys.argv[1]))
+r.pop("phase_seconds", None)
+(r.get("final_row") or {}).pop("elapsed_s", None)
+print(json.dumps(r, sort_keys=True))' "$1"
+}
 for k in 0 1; do
   a=$run/repeat-$k
   b=$work/local/repeat-$k

@@ -313,7 +313,10 @@ fn parse_value(raw: &str) -> toml::Value {
         .unwrap_or_else(|| toml::Value::String(raw.to_string()))
 }
 
-fn set_key(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
+/// Set the dotted `key` (`engine.net.lif_a`) in a raw config tree to
+/// `value`, creating tables on the way, as `--set` does. The tree is
+/// validated later by [`from_table`].
+pub fn set_key(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
     let parts: Vec<&str> = key.split('.').collect();
     if parts.iter().any(|p| p.is_empty()) {
         bail!("`{key}` is not a dotted key");

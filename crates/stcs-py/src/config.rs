@@ -7,7 +7,7 @@
 //! the same one-line errors as `--set` (`key `engine.population`: ...`).
 
 use crate::to_py_err;
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{Context, Result};
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
@@ -34,7 +34,8 @@ impl PyConfig {
         let mut tree: toml::Table = toml::from_str(&self.config.to_toml()?)
             .context("cannot re-read the resolved config")?;
         for (key, value) in items {
-            set_key(&mut tree, key, value.clone())?;
+            config::set_key(&mut tree, key, value.clone())
+                .with_context(|| format!("override `{key}`"))?;
         }
         Ok(Self {
             config: config::from_table(tree)?,
@@ -167,26 +168,4 @@ fn to_toml(key: &str, v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     Err(PyTypeError::new_err(format!(
         "key `{key}`: a {ty} is not a config value (use bool, int, float, str, list or dict)"
     )))
-}
-
-/// Set a dotted key in a TOML tree, creating tables on the way (as `--set`).
-fn set_key(tree: &mut toml::Table, key: &str, value: toml::Value) -> Result<()> {
-    let parts: Vec<&str> = key.split('.').collect();
-    if parts.iter().any(|p| p.is_empty()) {
-        bail!("`{key}` is not a dotted key");
-    }
-    let mut table = tree;
-    for (i, part) in parts[..parts.len() - 1].iter().enumerate() {
-        let entry = table
-            .entry(part.to_string())
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()));
-        table = entry.as_table_mut().ok_or_else(|| {
-            anyhow!(
-                "override `{key}`: `{}` is not a table",
-                parts[..=i].join(".")
-            )
-        })?;
-    }
-    table.insert(parts[parts.len() - 1].to_string(), value);
-    Ok(())
 }

@@ -75,14 +75,10 @@ pub fn resume<E: RunEngine>(dir: &Path, threads: Option<usize>, quiet: bool) -> 
     }
     let (config, _) = load_run_config(dir)?;
     let plan = Plan {
-        dir: dir.to_path_buf(),
-        repeats: (0..config.repeats).collect(),
         optimum: E::optimum(&config)?,
-        config,
         threads,
         quiet,
-        stop_after: None,
-        accept_config_change: false,
+        ..Plan::every_repeat(dir, config)
     };
     execute::<E>(&plan)
 }

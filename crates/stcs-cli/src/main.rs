@@ -68,14 +68,10 @@ fn run(cli: Cli) -> Result<ExitCode> {
                 extend(&a.dir, &path, &mut config, trials)?;
             }
             let plan = runner::Plan {
-                dir: a.dir.clone(),
-                repeats: (0..config.repeats).collect(),
-                config,
                 threads: a.threads,
                 quiet: a.quiet,
-                stop_after: None,
-                optimum: None,
                 accept_config_change: a.accept_config_change,
+                ..runner::Plan::every_repeat(&a.dir, config)
             };
             start(&plan)?;
             eprintln!("finished: {}", a.dir.display());
@@ -280,19 +276,16 @@ fn run_cmd(a: RunArgs) -> Result<()> {
             }
         }
     }
-    let plan = runner::Plan {
-        dir: dir.clone(),
-        repeats: match a.repeat_index {
-            Some(k) => vec![k],
-            None => (0..config.repeats).collect(),
-        },
-        config,
+    let mut plan = runner::Plan {
         threads: a.threads,
         quiet: a.quiet,
         stop_after: a.stop_after_trials,
-        optimum: None,
         accept_config_change: a.accept_config_change,
+        ..runner::Plan::every_repeat(&dir, config)
     };
+    if let Some(k) = a.repeat_index {
+        plan.repeats = vec![k];
+    }
     start(&plan)?;
     eprintln!("finished: {}", dir.display());
     Ok(())

@@ -217,6 +217,25 @@ pub struct Plan {
     pub accept_config_change: bool,
 }
 
+impl Plan {
+    /// Every repeat of `config` in `dir` (`0..config.repeats`), on all
+    /// cores, with log lines, to the end, the optimum computed when the run
+    /// starts, and a changed config refused on resume. Change fields with
+    /// struct update syntax: `Plan { threads: Some(1), ..Plan::every_repeat(dir, config) }`.
+    pub fn every_repeat(dir: impl Into<PathBuf>, config: Config) -> Self {
+        Self {
+            dir: dir.into(),
+            repeats: (0..config.repeats).collect(),
+            config,
+            threads: None,
+            quiet: false,
+            stop_after: None,
+            optimum: None,
+            accept_config_change: false,
+        }
+    }
+}
+
 enum End {
     Done,
     Stopped,

@@ -666,14 +666,11 @@ pub fn run_all(
     let mut plans = Vec::new();
     for (r, o) in runs.iter().zip(optima) {
         let plan = Plan {
-            dir: r.dir.clone(),
-            config: r.config.clone(),
-            repeats: (0..r.config.repeats).collect(),
             threads: Some(1),
             quiet,
             stop_after,
             optimum: o?,
-            accept_config_change: false,
+            ..Plan::every_repeat(&r.dir, r.config.clone())
         };
         crate::with_engine!(plan.config, precheck_of(&plan)).with_context(|| r.label.clone())?;
         plans.push(plan);

@@ -118,14 +118,9 @@ pub fn run(
     let dir = out.unwrap_or_else(|| output::default_run_dir(&config.name));
     prepare_dir(&dir, &config.config).map_err(to_py_err)?;
     let plan = runner::Plan {
-        dir: dir.clone(),
-        repeats: (0..config.config.repeats).collect(),
-        config: config.config.clone(),
         threads,
         quiet,
-        stop_after: None,
-        optimum: None,
-        accept_config_change: false,
+        ..runner::Plan::every_repeat(&dir, config.config.clone())
     };
     execute_watched(py, plan)?;
     Ok(dir)
@@ -143,14 +138,9 @@ pub fn resume(
     check_threads(threads)?;
     let (config, _) = config::load_run_config(&dir).map_err(to_py_err)?;
     let plan = runner::Plan {
-        dir: dir.clone(),
-        repeats: (0..config.repeats).collect(),
-        config,
         threads,
         quiet,
-        stop_after: None,
-        optimum: None,
-        accept_config_change: false,
+        ..runner::Plan::every_repeat(&dir, config)
     };
     execute_watched(py, plan)?;
     Ok(dir)

@@ -163,6 +163,10 @@ pub struct SlurmArgs {
     /// Trials per repeat.
     #[arg(long)]
     pub trials: Option<u64>,
+    /// For `paper` only: trials as a fraction of each preset's, in (0, 1],
+    /// scaled as `stcs paper --trials-scale` scales them.
+    #[arg(long, value_name = "F")]
+    pub trials_scale: Option<f64>,
     /// Master seed.
     #[arg(long)]
     pub seed: Option<u64>,
@@ -355,6 +359,11 @@ pub struct PaperArgs {
     /// whole pipeline.
     #[arg(long, value_name = "F", default_value_t = 1.0)]
     pub trials_scale: f64,
+    /// Run nothing: write the figures and tables from the run directories
+    /// already in `--out` (`runs/<preset>/`, e.g. written by the array jobs
+    /// of `stcs slurm paper`), with the repeats finished so far.
+    #[arg(long, conflicts_with_all = ["repeats", "trials_scale"])]
+    pub report_only: bool,
     /// Worker threads and log lines.
     #[command(flatten)]
     pub jobs: JobArgs,

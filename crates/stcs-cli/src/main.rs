@@ -103,6 +103,17 @@ fn run(cli: Cli) -> Result<ExitCode> {
             eprintln!("replay written to {} and {}", svg.display(), png.display());
         }
         Command::Sweep(a) => sweep_cmd(a)?,
+        Command::Paper(a) if a.report_only => {
+            for (preset, done, of) in paper::finished(&a.out)? {
+                if done < of {
+                    eprintln!(
+                        "warning: {preset}: {done} of {of} repeats finished; reporting those"
+                    );
+                }
+            }
+            paper::write_reports(&a.out)?;
+            eprintln!("paper written to {}", a.out.join("paper.md").display());
+        }
         Command::Paper(a) => {
             check_threads(a.jobs.threads)?;
             runner::install_signal_handlers()?;

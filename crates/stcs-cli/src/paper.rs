@@ -60,23 +60,17 @@ pub struct Request {
     pub stop_after: Option<u64>,
 }
 
-/// A preset's config for the paper run: `repeats`, and with `scale < 1`
+/// A preset's config for the paper run: the preset with `overrides`
+/// (`stcs paper` sets only `repeats`; `stcs slurm paper` all of its own),
+/// and with `scale < 1`
 /// trials `max(2, ceil(trials * scale))`, the metrics interval cut so that
 /// every curve has about 10 points and every row holds explore and exploit
 /// trials alike (`min(interval, max(2, trials / 10 rounded down to even))`),
 /// and the snapshot trials scaled the same way (at least 1).
-pub fn experiment_config(preset: &str, repeats: Option<u64>, scale: f64) -> Result<Config> {
-    if !(scale > 0.0 && scale <= 1.0) {
-        bail!("--trials-scale {scale} is out of range: must be in (0, 1]");
-    }
+pub fn experiment_config(preset: &str, overrides: &Overrides, scale: f64) -> Result<Config> {
+    check_scale(scale)?;
     let source = Source::resolve(preset)?;
-    let mut c = config::load(
-        &source,
-        &Overrides {
-            repeats,
-            ..Default::default()
-        },
-    )?;
+    let mut c = config::load(&source, overrides)?;
     if scale < 1.0 {
         let scaled = |t: u64| ((t as f64 * scale).ceil() as u64).max(1);
         c.trials = scaled(c.trials).max(2);
@@ -89,6 +83,14 @@ pub fn experiment_config(preset: &str, repeats: Option<u64>, scale: f64) -> Resu
     Ok(c)
 }
 
+/// `--trials-scale`'s range check: `0 < scale <= 1`.
+pub fn check_scale(scale: f64) -> Result<()> {
+    if !(scale > 0.0 && scale <= 1.0) {
+        bail!("--trials-scale {scale} is out of range: must be in (0, 1]");
+    }
+    Ok(())
+}
+
 /// A preset's run directory.
 pub fn run_dir(out: &Path, preset: &str) -> PathBuf {
     out.join("runs").join(preset)
@@ -99,7 +101,11 @@ pub fn run_dir(out: &Path, preset: &str) -> PathBuf {
 pub fn paper(req: &Request) -> Result<bool> {
     let mut runs = Vec::new();
     for p in EXPERIMENTS {
-        let config = experiment_config(p, req.repeats, req.trials_scale)?;
+        let overrides = Overrides {
+            repeats: req.repeats,
+            ..Default::default()
+        };
+        let config = experiment_config(p, &overrides, req.trials_scale)?;
         let dir = run_dir(&req.out, p);
         let path = dir.join("config.toml");
         if path.exists() {
@@ -131,6 +137,18 @@ pub fn paper(req: &Request) -> Result<bool> {
     }
     write_reports(&req.out)?;
     Ok(true)
+}
+
+/// Per experiment of a paper directory: its name, the repeats finished and
+/// the repeats its config asks for. Fails if a run directory is missing.
+pub fn finished(out: &Path) -> Result<Vec<(&'static str, u64, u64)>> {
+    EXPERIMENTS
+        .iter()
+        .map(|p| {
+            let e = read_exp(out, p)?;
+            Ok((*p, e.results.len() as u64, e.config.repeats))
+        })
+        .collect()
 }
 
 /// One experiment read back.
@@ -326,7 +344,10 @@ fn at_trial(e: &Exp, column: &str, trial: f64) -> Result<MeanSd> {
     })
 }
 
-/// Write every figure and table of a finished paper run in `out`.
+/// Write every figure and table of a finished paper run in `out` (its
+/// `runs/<preset>/` directories as they are, whoever ran them: `stcs
+/// paper`, or `stcs slurm paper`'s report job through `stcs paper
+/// --report-only`).
 pub fn write_reports(out: &Path) -> Result<()> {
     let e: BTreeMap<&str, Exp> = EXPERIMENTS
         .iter()

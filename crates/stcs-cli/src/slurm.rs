@@ -13,9 +13,11 @@
 //! DIR/slurm/logs/                 one log per task (appended to on requeue)
 //! ```
 //!
-//! For `paper`, `DIR/<preset>/` is one such run directory per paper preset
-//! (every preset but `smoke`), `DIR/slurm/` holds one array script per
-//! preset and one report job that waits for all of them.
+//! For `paper`, `DIR/runs/<preset>/` is one such run directory per paper
+//! preset (every preset but `smoke`, laid out as `stcs paper` lays them out
+//! and scaled by `--trials-scale` as it scales them), `DIR/slurm/` holds one
+//! array script per preset and one report job that waits for all of them
+//! and ends with `stcs paper --out DIR --report-only`.
 //!
 //! Each array task runs `stcs run DIR/config.toml --out DIR --repeat-index
 //! $SLURM_ARRAY_TASK_ID`, which starts repeat k or, when the repeat already
@@ -62,15 +64,6 @@ pub struct ArrayJob {
     pub script: PathBuf,
 }
 
-/// The presets `stcs slurm paper` runs: every built-in preset but `smoke`.
-pub fn paper_presets() -> Vec<&'static str> {
-    config::PRESETS
-        .iter()
-        .map(|p| p.0)
-        .filter(|n| *n != "smoke")
-        .collect()
-}
-
 /// Resolve the configs, write them into their run directories and write
 /// the scripts. Nothing is submitted.
 pub fn write(a: &SlurmArgs) -> Result<Written> {
@@ -90,23 +83,30 @@ pub fn write(a: &SlurmArgs) -> Result<Written> {
         seed: a.seed,
     };
     let paper = a.config == "paper";
-    let names: Vec<String> = if paper {
-        paper_presets().into_iter().map(String::from).collect()
-    } else {
-        vec![a.config.clone()]
-    };
     // Every config is valid before anything is written.
     let mut runs = Vec::new();
-    for spec in &names {
-        let source = Source::resolve(spec)?;
-        let config = config::load(&source, &overrides)?;
-        runs.push((source.name.clone(), config));
+    if paper {
+        for p in crate::paper::EXPERIMENTS {
+            let scale = a.trials_scale.unwrap_or(1.0);
+            let config = crate::paper::experiment_config(p, &overrides, scale)?;
+            runs.push((p.to_string(), config));
+        }
+    } else {
+        if a.trials_scale.is_some() {
+            bail!("--trials-scale applies to `stcs slurm paper` only: use --trials for one run");
+        }
+        let source = Source::resolve(&a.config)?;
+        runs.push((source.name.clone(), config::load(&source, &overrides)?));
     }
     create_dir(&a.out)?;
     let out = absolute(&a.out)?;
     let mut arrays = Vec::new();
     for (name, config) in &runs {
-        let run_dir = if paper { out.join(name) } else { out.clone() };
+        let run_dir = if paper {
+            crate::paper::run_dir(&out, name)
+        } else {
+            out.clone()
+        };
         create_dir(&run_dir)?;
         put_config(&run_dir, config)?;
         arrays.push(ArrayJob {
@@ -393,19 +393,15 @@ fn report_script(
     ));
     s.push_str(&format!("set -u\nstcs={}\nstatus=0\n", sh(stcs)));
     if paper {
-        // HOOK(stcs paper): when `stcs paper` can write its reports from
-        // finished run directories laid out as `<out>/<preset>/`, call it
-        // here instead of one `stcs report` per preset.
         s.push_str(&format!("out={}\n", sh(out)));
-        s.push_str(
-            "# One report per preset (HOOK: `stcs paper` writes the paper's figures and tables).\n",
-        );
+        s.push_str("# One report per preset, then the paper's figures, Table 1 and paper.md.\n");
         for job in arrays {
             s.push_str(&format!(
-                "\"$stcs\" report \"$out/{}\" || status=1\n",
+                "\"$stcs\" report \"$out/runs/{}\" || status=1\n",
                 job.name
             ));
         }
+        s.push_str("\"$stcs\" paper --out \"$out\" --report-only || status=1\n");
     } else {
         let job = arrays
             .first()
@@ -466,9 +462,12 @@ mod tests {
     }
 
     #[test]
-    fn paper_has_eight_presets() {
-        let p = paper_presets();
-        assert_eq!(p.len(), 8);
-        assert!(!p.contains(&"smoke"));
+    fn paper_is_every_preset_but_smoke() {
+        let mut presets: Vec<&str> = config::PRESETS.iter().map(|p| p.0).collect();
+        presets.retain(|n| *n != "smoke");
+        let mut paper = crate::paper::EXPERIMENTS.to_vec();
+        presets.sort_unstable();
+        paper.sort_unstable();
+        assert_eq!(presets, paper);
     }
 }

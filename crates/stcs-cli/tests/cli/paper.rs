@@ -99,6 +99,58 @@ fn paper_pipeline_resumes_and_writes_every_report() {
     ] {
         assert!(md.contains(claim), "`{claim}` missing:\n{md}");
     }
+    // `stcs slurm paper --trials-scale` writes the configs `stcs paper`
+    // runs; with the repeats in place, `--report-only` writes the same
+    // claim table from them without running anything.
+    ok(
+        t.path(),
+        &[
+            "slurm",
+            "paper",
+            "--out",
+            "s",
+            "--trials-scale",
+            "0.002",
+            "--repeats",
+            "2",
+        ],
+    );
+    let s = t.path().join("s");
+    for p in PAPER_PRESETS {
+        let config = |d: &std::path::Path| {
+            std::fs::read_to_string(d.join(format!("runs/{p}/config.toml"))).unwrap()
+        };
+        assert_eq!(config(&a), config(&s), "{p}");
+        for k in 0..2 {
+            let from = a.join(format!("runs/{p}/repeat-{k}"));
+            let to = s.join(format!("runs/{p}/repeat-{k}"));
+            std::fs::create_dir_all(&to).unwrap();
+            for f in ["metrics.csv", "result.json", "population.json"] {
+                if from.join(f).is_file() {
+                    std::fs::copy(from.join(f), to.join(f)).unwrap();
+                }
+            }
+            for e in std::fs::read_dir(&from).unwrap() {
+                let e = e.unwrap();
+                if e.file_name().to_string_lossy().starts_with("snapshot-") {
+                    std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+                }
+            }
+        }
+    }
+    ok(t.path(), &["paper", "--out", "s", "--report-only"]);
+    assert_eq!(std::fs::read_to_string(s.join("paper.md")).unwrap(), md);
+    assert!(s.join("figures/fig4-grid-0.005.png").is_file());
+    fails(
+        t.path(),
+        &["paper", "--out", "s", "--report-only", "--repeats", "2"],
+        "cannot be used with",
+    );
+    fails(
+        t.path(),
+        &["slurm", "smoke", "--out", "s1", "--trials-scale", "0.5"],
+        "applies to `stcs slurm paper` only",
+    );
     // Another repeat count into the same directory is refused, by key.
     fails(
         t.path(),

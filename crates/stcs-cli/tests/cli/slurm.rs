@@ -129,20 +129,25 @@ fn slurm_paper_writes_one_array_per_preset_and_one_report() {
     let submit = read(&root.join("slurm/submit.sh"));
     let report = read(&root.join("slurm/report.sbatch"));
     for name in PAPER_PRESETS {
-        assert!(root.join(name).join("config.toml").is_file(), "{name}");
+        let run = root.join("runs").join(name);
+        assert!(run.join("config.toml").is_file(), "{name}");
         let array = read(&root.join(format!("slurm/array-{name}.sbatch")));
         assert!(array.contains("#SBATCH --array=0-1"), "{name}");
         assert!(
-            array.contains(&format!("run='{}'", root.join(name).display())),
+            array.contains(&format!("run='{}'", run.display())),
             "{array}"
         );
         assert!(submit.contains(&format!("array-{name}.sbatch")), "{name}");
         assert!(
-            report.contains(&format!("report \"$out/{name}\"")),
+            report.contains(&format!("report \"$out/runs/{name}\"")),
             "{name}"
         );
     }
-    assert!(!root.join("smoke").exists());
+    assert!(
+        report.contains("paper --out \"$out\" --report-only"),
+        "{report}"
+    );
+    assert!(!root.join("runs/smoke").exists());
     assert_eq!(submit.matches("sbatch --parsable").count(), 9);
     assert!(
         stdout.contains("afterany:JOB0:JOB1:JOB2:JOB3:JOB4:JOB5:JOB6:JOB7"),

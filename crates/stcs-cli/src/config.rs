@@ -565,6 +565,27 @@ mod tests {
         }
     }
 
+    /// `configs/literal/<preset>.toml` is its preset with the reading the
+    /// presets chose set back to the literal one, and nothing else changed.
+    #[test]
+    fn every_paper_preset_has_its_literal_reading() {
+        let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/literal");
+        for (name, _, _) in PRESETS.iter().filter(|p| p.0 != "smoke") {
+            let preset = load(&Source::resolve(name).unwrap(), &Overrides::default()).unwrap();
+            let path = format!("{dir}/{name}.toml");
+            let literal = load(&Source::resolve(&path).unwrap(), &Overrides::default()).unwrap();
+            let mut want = vec!["engine.decide", "engine.ga_niche"];
+            if preset.representation == Representation::Spiking {
+                want.push("engine.net.input_coding");
+            }
+            assert_eq!(config_diff(&preset, &literal).unwrap(), want, "{name}");
+            let e = &literal.engine;
+            assert_eq!(e.decide, stcs::lcs::Decide::Member, "{name}");
+            assert_eq!(e.ga_niche, stcs::lcs::Niche::Survivors, "{name}");
+            assert_eq!(e.net.input_coding, stcs::net::InputCoding::Neurons, "{name}");
+        }
+    }
+
     #[test]
     fn set_edits_nested_keys() {
         let o = Overrides {

@@ -243,6 +243,20 @@ fn is_quick(words: &[String], dir: &Path) -> bool {
     }
 }
 
+/// Copy the files of `from` into `to`, subdirectories (`literal/`) too.
+fn copy_configs(from: &Path, to: &Path) {
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let dest = to.join(p.file_name().unwrap());
+        if p.is_dir() {
+            std::fs::create_dir(&dest).unwrap();
+            copy_configs(&p, &dest);
+        } else {
+            std::fs::copy(&p, dest).unwrap();
+        }
+    }
+}
+
 /// Run a page's quick commands in order in one fresh directory (holding a
 /// copy of `configs/`); `> FILE` writes stdout to FILE. Returns the
 /// subcommands run.
@@ -250,10 +264,7 @@ fn run_page(rel: &str) -> Vec<String> {
     let tmp = tempfile::tempdir().unwrap();
     let configs = tmp.path().join("configs");
     std::fs::create_dir(&configs).unwrap();
-    for e in std::fs::read_dir(root().join("configs")).unwrap() {
-        let p = e.unwrap().path();
-        std::fs::copy(&p, configs.join(p.file_name().unwrap())).unwrap();
-    }
+    copy_configs(&root().join("configs"), &configs);
     let mut ran = Vec::new();
     for mut words in commands(&read(rel)) {
         if !is_quick(&words, tmp.path()) {

@@ -143,14 +143,16 @@ def test_reward_termination_truncation_mapping():
     `truncated` ends it without reaching it."""
 
     class Line:
-        """x moves by +-0.1; terminated at x >= 1, truncated after 30 steps."""
+        """x moves by +-0.1; terminated at x >= 1, truncated after 30 steps.
+        Every second trial starts at x = -2.5, 35 steps from the goal, so it
+        must be truncated whatever the engine has learned."""
 
         def __init__(self):
             self.seeds = []
 
         def reset(self, seed=None):
             self.seeds.append(seed)
-            self.x, self.t = 0.5, 0
+            self.x, self.t = (0.5 if len(self.seeds) % 2 else -2.5), 0
             return [self.x], {}
 
         def step(self, a):

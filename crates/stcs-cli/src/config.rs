@@ -582,7 +582,11 @@ mod tests {
             let e = &literal.engine;
             assert_eq!(e.decide, stcs::lcs::Decide::Member, "{name}");
             assert_eq!(e.ga_niche, stcs::lcs::Niche::Survivors, "{name}");
-            assert_eq!(e.net.input_coding, stcs::net::InputCoding::Neurons, "{name}");
+            assert_eq!(
+                e.net.input_coding,
+                stcs::net::InputCoding::Neurons,
+                "{name}"
+            );
         }
     }
 

@@ -171,6 +171,10 @@ pub struct Checkpoint<S> {
     pub config: Option<String>,
     /// The schedule's progress.
     pub progress: Progress,
+    /// Wall time per phase so far, over every sitting of the repeat (absent
+    /// in files written before this record existed, and from Python).
+    #[serde(default)]
+    pub phase_seconds: Option<stcs::tcs::PhaseTimes>,
     /// The engine's state (`stcs::tcs::TcsState`).
     pub engine: S,
 }
@@ -474,7 +478,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     let seed = stcs::rng::repeat_seed(config.seed, k);
     let spec = RepeatSpec::new(config.trials, config.metrics_interval, plan.optimum.clone());
     let config_text = config.to_toml()?;
-    let (mut repeat, elapsed0) = if ckpt_path.exists() {
+    let (mut repeat, elapsed0, phases0) = if ckpt_path.exists() {
         let c: Checkpoint<E::State> = read_checkpoint(&ckpt_path)?;
         if c.repeat != k || c.seed != seed {
             bail!(
@@ -489,10 +493,16 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
                 c.progress.trial
             );
         }
-        (Repeat::resume(engine, spec, c.progress), c.elapsed_s)
+        let phases = c.phase_seconds.unwrap_or_default();
+        (
+            Repeat::resume(engine, spec, c.progress),
+            c.elapsed_s,
+            phases,
+        )
     } else {
         crate::output::create_dir(&dir)?;
-        (Repeat::new(E::build(config, seed)?, spec), 0.0)
+        let phases = stcs::tcs::PhaseTimes::default();
+        (Repeat::new(E::build(config, seed)?, spec), 0.0, phases)
     };
     if repeat.is_done() && dir.join("result.json").exists() {
         return Ok(End::Done);
@@ -500,6 +510,8 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     let start = Instant::now();
     let start_trial = repeat.progress().trial;
     let elapsed = || elapsed0 + start.elapsed().as_secs_f64();
+    // The engine's phase times start from zero in each sitting.
+    let phases = |r: &Repeat<E>| phases0 + r.engine().phase_times();
     let bar = bar_for(bars, k, config.trials, start_trial);
     let mut last_log = Instant::now();
     while !repeat.is_done() {
@@ -507,7 +519,11 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
             .stop_after
             .is_some_and(|s| repeat.progress().trial >= s);
         if INTERRUPTED.load(Ordering::Relaxed) || stop_here {
-            save_checkpoint(&ckpt_path, k, seed, elapsed(), &config_text, &repeat)?;
+            let at = Stamp {
+                elapsed_s: elapsed(),
+                phases: phases(&repeat),
+            };
+            save_checkpoint(&ckpt_path, k, seed, at, &config_text, &repeat)?;
             write_atomic(
                 &dir.join("metrics.csv"),
                 metrics_csv(&repeat.progress().rows).as_bytes(),
@@ -521,17 +537,25 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         let trial = repeat.progress().trial;
         bar.set_position(trial);
         if config.snapshots.contains(&trial) {
+            let at = Stamp {
+                elapsed_s: elapsed(),
+                phases: phases(&repeat),
+            };
             save_checkpoint(
                 &snapshot_path(&plan.dir, k, trial),
                 k,
                 seed,
-                elapsed(),
+                at,
                 &config_text,
                 &repeat,
             )?;
         }
         if let Some(row) = row {
-            save_checkpoint(&ckpt_path, k, seed, row.elapsed_s, &config_text, &repeat)?;
+            let at = Stamp {
+                elapsed_s: row.elapsed_s,
+                phases: phases(&repeat),
+            };
+            save_checkpoint(&ckpt_path, k, seed, at, &config_text, &repeat)?;
             write_atomic(
                 &dir.join("metrics.csv"),
                 metrics_csv(&repeat.progress().rows).as_bytes(),
@@ -558,7 +582,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         final_row: progress.rows.last().copied(),
         stability_trial: progress.stability_trial,
         optimum_trial: progress.optimum_trial,
-        phase_seconds: Some(engine.phase_times()),
+        phase_seconds: Some(phases0 + engine.phase_times()),
     };
     let json = serde_json::to_string_pretty(&result).context("cannot serialize the result")?;
     write_atomic(&dir.join("result.json"), json.as_bytes())?;
@@ -566,11 +590,17 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     Ok(End::Done)
 }
 
+/// The wall times a checkpoint records.
+struct Stamp {
+    elapsed_s: f64,
+    phases: stcs::tcs::PhaseTimes,
+}
+
 fn save_checkpoint<E: RunEngine>(
     path: &Path,
     k: u64,
     seed: u64,
-    elapsed_s: f64,
+    at: Stamp,
     config: &str,
     repeat: &Repeat<E>,
 ) -> Result<()> {
@@ -582,15 +612,17 @@ fn save_checkpoint<E: RunEngine>(
         elapsed_s: f64,
         config: &'a str,
         progress: &'a Progress,
+        phase_seconds: stcs::tcs::PhaseTimes,
         engine: &'a S,
     }
     let out = Out {
         format: FORMAT,
         repeat: k,
         seed,
-        elapsed_s,
+        elapsed_s: at.elapsed_s,
         config,
         progress: repeat.progress(),
+        phase_seconds: at.phases,
         engine: &repeat.engine().save(),
     };
     let json = serde_json::to_vec(&out).context("cannot serialize the checkpoint")?;

@@ -505,6 +505,7 @@ impl PyEngine {
             elapsed_s: self.elapsed_s,
             config: Some(self.config.config.to_toml().map_err(to_py_err)?),
             progress: self.progress.clone(),
+            phase_seconds: None,
             engine: state,
         };
         let python = self.env_error.is_some();

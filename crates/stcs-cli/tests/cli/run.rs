@@ -77,8 +77,29 @@ fn stop_and_resume_is_bit_identical() {
     );
     assert!(line.contains("part"), "{line}");
     assert!(!t.path().join("part/repeat-0/population.json").exists());
+    // The checkpoint carries the phase times so far, and the resumed
+    // result adds the second sitting's to them: no phase goes down.
+    let json =
+        |p: &str| -> serde_json::Value { serde_json::from_str(&read(&t.path().join(p))).unwrap() };
+    let before = json("part/repeat-0/checkpoint.json")["phase_seconds"].clone();
+    let phase = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    assert!(phase(&before, "match_set") > 0.0, "{before}");
     ok(t.path(), &["resume", "part", "--quiet"]);
     same_results(t.path(), "full", "part", &[0, 1]);
+    let after = json("part/repeat-0/result.json")["phase_seconds"].clone();
+    for k in [
+        "match_set",
+        "action_set",
+        "update",
+        "ga",
+        "deletion",
+        "environment",
+    ] {
+        assert!(
+            phase(&after, k) >= phase(&before, k),
+            "{k}: {before} then {after}"
+        );
+    }
     // Resuming a finished run changes nothing.
     ok(t.path(), &["resume", "part", "--quiet"]);
     same_results(t.path(), "full", "part", &[0, 1]);

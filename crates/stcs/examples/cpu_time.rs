@@ -2,8 +2,12 @@
 //! shape, and one \[M\] formation at N = 1000 and N = 20000.
 //!
 //! ```text
-//! cargo run --release -p stcs --example cpu_time [-- ROUNDS]
+//! cargo run --release -p stcs --example cpu_time [-- ROUNDS [WHAT]]
 //! ```
+//!
+//! `WHAT` is `all` (the default), `activate` (the networks only), `match`
+//! (\[M\] only, e.g. to profile it with `perf record`) or `match-N` (\[M\]
+//! at population size `N` only, e.g. `match-1000`).
 //!
 //! Criterion measures wall-clock time, which on a shared machine includes
 //! time spent descheduled. This program times the same workloads (built by
@@ -63,10 +67,30 @@ fn main() -> Result<()> {
             _ => bail!("ROUNDS `{a}` is out of range: expected an integer >= 1"),
         },
     };
-    time_kind::<Spiking>("spiking", rounds)?;
-    time_kind::<Mlp>("mlp", rounds)?;
+    let what = std::env::args().nth(2).unwrap_or_else(|| "all".into());
+    let mut sizes = vec![(1000, 4000), (20000, 150)];
+    let (nets, matching) = match what.as_str() {
+        "all" => (true, true),
+        "activate" => (true, false),
+        "match" => (false, true),
+        _ => match what.strip_prefix("match-").map(str::parse::<usize>) {
+            Some(Ok(n)) if n >= 1 => {
+                // About 4 M evaluations per round.
+                sizes = vec![(n, (4_000_000 / n).max(1))];
+                (false, true)
+            }
+            _ => bail!("WHAT `{what}` is not one of all, activate, match, match-N (N >= 1)"),
+        },
+    };
+    if nets {
+        time_kind::<Spiking>("spiking", rounds)?;
+        time_kind::<Mlp>("mlp", rounds)?;
+    }
+    if !matching {
+        return Ok(());
+    }
     let states = support::match_states();
-    for (n, reps) in [(1000, 4000), (20000, 150)] {
+    for (n, reps) in sizes {
         let mut tcs = support::match_engine(n);
         let ns = best(rounds, reps, |k| {
             black_box(tcs.match_count(black_box(&states[k % support::INPUTS])));

@@ -165,7 +165,7 @@ fn run_h<const Z: bool>(
         // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2
         // (`Isa::detect`, or a test that checked the same).
         #[allow(unsafe_code)]
-        Isa::Avx2 => unsafe { run_avx2::<H, Z>(nets, input, lif, steps) },
+        Isa::Avx2 => unsafe { avx2::run::<H>(nets, input, lif, steps) },
     }, _ => unreachable!("{h} hidden"))
 }
 
@@ -180,17 +180,288 @@ fn run_portable<const H: usize, const Z: bool>(
     run::<H, Z>(nets, input, lif, steps)
 }
 
-/// [`run`] compiled for AVX2: callable only where the CPU has it.
+/// [`run`] written out in AVX2 instructions, one 256-bit register per
+/// lane array: callable only where the CPU has AVX2.
+///
+/// Left to the auto-vectoriser, [`run`] became about 390 instructions per
+/// network evaluation on the \[M\] bench (`valgrind --tool=callgrind`):
+/// half-width (128-bit) operations, spike comparisons turned into `u64`
+/// masks through packs and shuffles, and each weight moved into its lane
+/// one scalar at a time. Here every lane operation is one instruction, the
+/// spike mask is the comparison's result itself, and the four networks'
+/// buffers are transposed four elements at a time.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline(never)]
-fn run_avx2<const H: usize, const Z: bool>(
-    nets: [&mut Spiking; LANES],
-    input: &[f64],
-    lif: Lif,
-    steps: usize,
-) -> [[u64; OUTPUTS]; LANES] {
-    run::<H, Z>(nets, input, lif, steps)
+mod avx2 {
+    use super::{Lif, Spiking, LANES, MAX_INPUTS, OUTPUTS};
+    use std::arch::x86_64::{
+        __m256d, __m256i, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd, _mm256_castpd_si256,
+        _mm256_cmp_pd, _mm256_extract_epi64, _mm256_max_pd, _mm256_mul_pd, _mm256_permute2f128_pd,
+        _mm256_set1_pd, _mm256_set_pd, _mm256_setzero_pd, _mm256_setzero_si256, _mm256_sub_epi64,
+        _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _CMP_GT_OQ,
+    };
+
+    /// The four lanes of `v` as integers.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes_u64(v: __m256i) -> [u64; LANES] {
+        [
+            _mm256_extract_epi64::<0>(v) as u64,
+            _mm256_extract_epi64::<1>(v) as u64,
+            _mm256_extract_epi64::<2>(v) as u64,
+            _mm256_extract_epi64::<3>(v) as u64,
+        ]
+    }
+
+    /// The four lanes of `v`, bit for bit.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes(v: __m256d) -> [f64; LANES] {
+        lanes_u64(_mm256_castpd_si256(v)).map(f64::from_bits)
+    }
+
+    /// Four values as one register, `x[0]` in lane 0.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn pack(x: [f64; LANES]) -> __m256d {
+        _mm256_set_pd(x[3], x[2], x[1], x[0])
+    }
+
+    /// A 4 x 4 transpose: lane `l` of output `k` is lane `k` of input `l`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+
+    /// Element `k` of each network's `src` in lane `l` of output `k`,
+    /// for the `N` first elements.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn gather<const N: usize>(src: [&[f64]; LANES]) -> [__m256d; N] {
+        let [s0, s1, s2, s3] = src;
+        let s: [&[f64; N]; LANES] = [
+            s0[..N].try_into().expect("N elements"),
+            s1[..N].try_into().expect("N elements"),
+            s2[..N].try_into().expect("N elements"),
+            s3[..N].try_into().expect("N elements"),
+        ];
+        let mut out = [_mm256_setzero_pd(); N];
+        let mut k = 0;
+        while k + 4 <= N {
+            let row = |s: &[f64; N]| _mm256_set_pd(s[k + 3], s[k + 2], s[k + 1], s[k]);
+            let t = transpose([row(s[0]), row(s[1]), row(s[2]), row(s[3])]);
+            out[k..k + 4].copy_from_slice(&t);
+            k += 4;
+        }
+        while k < N {
+            out[k] = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
+            k += 1;
+        }
+        out
+    }
+
+    /// The reverse of [`gather`]: lane `l` of `src[k]` into element `k`
+    /// of network `l`'s `dst`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn scatter<const N: usize>(src: &[__m256d; N], dst: [&mut [f64]; LANES]) {
+        let [d0, d1, d2, d3] = dst;
+        let d: [&mut [f64; N]; LANES] = [
+            (&mut d0[..N]).try_into().expect("N elements"),
+            (&mut d1[..N]).try_into().expect("N elements"),
+            (&mut d2[..N]).try_into().expect("N elements"),
+            (&mut d3[..N]).try_into().expect("N elements"),
+        ];
+        let [d0, d1, d2, d3] = d;
+        let mut k = 0;
+        while k + 4 <= N {
+            let rows = transpose([src[k], src[k + 1], src[k + 2], src[k + 3]]);
+            d0[k..k + 4].copy_from_slice(&lanes(rows[0]));
+            d1[k..k + 4].copy_from_slice(&lanes(rows[1]));
+            d2[k..k + 4].copy_from_slice(&lanes(rows[2]));
+            d3[k..k + 4].copy_from_slice(&lanes(rows[3]));
+            k += 4;
+        }
+        while k < N {
+            let x = lanes(src[k]);
+            (d0[k], d1[k], d2[k], d3[k]) = (x[0], x[1], x[2], x[3]);
+            k += 1;
+        }
+    }
+
+    /// The LIF constants in every lane.
+    #[derive(Clone, Copy)]
+    struct LifLanes {
+        a: __m256d,
+        b: __m256d,
+        c: __m256d,
+        threshold: __m256d,
+        zero: __m256d,
+    }
+
+    impl LifLanes {
+        /// [`Lif::step`] in every lane, given `i + a` (the scalar code adds
+        /// `a` to the current first, so this is the same rounding): the
+        /// same function bit for bit for the states this kernel sees, as
+        /// for `Lif::step_lanes`. `max_pd(x, 0)` is `x > 0 ? x : +0.0`,
+        /// the comparison is `v > threshold` (all ones if true), and the
+        /// reset takes `c` where that mask is set.
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        fn step(self, m: &mut __m256d, i_plus_a: __m256d) -> __m256d {
+            let x = _mm256_add_pd(*m, _mm256_sub_pd(i_plus_a, _mm256_mul_pd(self.b, *m)));
+            let v = _mm256_max_pd(x, self.zero);
+            let spike = _mm256_cmp_pd::<_CMP_GT_OQ>(v, self.threshold);
+            *m = _mm256_blendv_pd(v, self.c, spike);
+            spike
+        }
+    }
+
+    /// See [`super::run`]: every lane adds the same terms in the same
+    /// order. One change is exact: the weights are made `+0.0` where they
+    /// are `-0.0` (`w + 0.0`), and each sum starts from its first term
+    /// instead of from `+0.0`. A sum that starts at `+0.0` is never `-0.0`,
+    /// so a `-0.0` term never changes it, and `+0.0 + t` is `t` for every
+    /// `t` but `-0.0`.
+    #[target_feature(enable = "avx2")]
+    #[inline(never)]
+    pub(super) fn run<const H: usize>(
+        nets: [&mut Spiking; LANES],
+        input: &[f64],
+        lif: Lif,
+        steps: usize,
+    ) -> [[u64; OUTPUTS]; LANES] {
+        let n_in = input.len();
+        debug_assert!(n_in <= MAX_INPUTS);
+        let [n0, n1, n2, n3] = nets;
+        let mut p = [
+            n0.parts_with(H),
+            n1.parts_with(H),
+            n2.parts_with(H),
+            n3.parts_with(H),
+        ];
+        for q in &p {
+            debug_assert_eq!(q.m_in.len(), n_in);
+        }
+        let l = LifLanes {
+            a: _mm256_set1_pd(lif.a),
+            b: _mm256_set1_pd(lif.b),
+            c: _mm256_set1_pd(lif.c),
+            threshold: _mm256_set1_pd(lif.threshold),
+            zero: _mm256_setzero_pd(),
+        };
+        let zero = l.zero;
+        macro_rules! parts {
+            ($part:ident) => {
+                [&*p[0].$part, &*p[1].$part, &*p[2].$part, &*p[3].$part]
+            };
+        }
+        macro_rules! parts_mut {
+            ($part:ident) => {{
+                let [q0, q1, q2, q3] = &mut p;
+                [
+                    &mut *q0.$part,
+                    &mut *q1.$part,
+                    &mut *q2.$part,
+                    &mut *q3.$part,
+                ]
+            }};
+        }
+        // Row `$r` (of `$n` elements) of part `$part` of each network.
+        macro_rules! rows {
+            ($part:ident, $r:expr, $n:expr) => {{
+                let (r, n) = ($r, $n);
+                [
+                    &p[0].$part[r * n..],
+                    &p[1].$part[r * n..],
+                    &p[2].$part[r * n..],
+                    &p[3].$part[r * n..],
+                ]
+            }};
+        }
+        let canonical = |w: [__m256d; H]| w.map(|w| _mm256_add_pd(w, zero));
+        let mut w_in = [[zero; H]; MAX_INPUTS];
+        let mut m_in = [zero; MAX_INPUTS];
+        for i in 0..n_in {
+            w_in[i] = canonical(gather::<H>(rows!(w_in, i, H)));
+            m_in[i] = pack([p[0].m_in[i], p[1].m_in[i], p[2].m_in[i], p[3].m_in[i]]);
+        }
+        let mut w_rec = [[zero; H]; H];
+        for (j, w) in w_rec.iter_mut().enumerate() {
+            *w = canonical(gather::<H>(rows!(w_rec, j, H)));
+        }
+        let mut w_out = [[zero; H]; OUTPUTS];
+        for (o, w) in w_out.iter_mut().enumerate() {
+            *w = canonical(gather::<H>(rows!(w_out, o, H)));
+        }
+        let mut m_hidden = gather::<H>(parts!(m_hidden));
+        let mut prev = gather::<H>(parts!(s_prev));
+        let mut m_out = gather::<OUTPUTS>(parts!(m_out));
+        let mut drive = [zero; MAX_INPUTS];
+        for (d, &x) in drive.iter_mut().zip(input) {
+            *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
+        }
+        let mut counts: [__m256i; OUTPUTS] = [_mm256_setzero_si256(); OUTPUTS];
+        for _ in 0..steps {
+            // This step's input currents of the hidden neurons.
+            let mut current = [zero; H];
+            if n_in > 0 {
+                let s = l.step(&mut m_in[0], drive[0]);
+                for j in 0..H {
+                    current[j] = _mm256_and_pd(w_in[0][j], s);
+                }
+            }
+            for i in 1..n_in {
+                let s = l.step(&mut m_in[i], drive[i]);
+                for j in 0..H {
+                    current[j] = _mm256_add_pd(current[j], _mm256_and_pd(w_in[i][j], s));
+                }
+            }
+            let mut spikes = [zero; H];
+            for j in 0..H {
+                let mut i = current[j];
+                for k in 0..H {
+                    i = _mm256_add_pd(i, _mm256_and_pd(w_rec[j][k], prev[k]));
+                }
+                spikes[j] = l.step(&mut m_hidden[j], _mm256_add_pd(i, l.a));
+            }
+            for o in 0..OUTPUTS {
+                let mut i = _mm256_and_pd(w_out[o][0], spikes[0]);
+                for j in 1..H {
+                    i = _mm256_add_pd(i, _mm256_and_pd(w_out[o][j], spikes[j]));
+                }
+                let s = l.step(&mut m_out[o], _mm256_add_pd(i, l.a));
+                // A spike's mask is -1 as an integer.
+                counts[o] = _mm256_sub_epi64(counts[o], _mm256_castpd_si256(s));
+            }
+            prev = spikes;
+        }
+        for (i, m) in m_in[..n_in].iter().enumerate() {
+            let x = lanes(*m);
+            for (q, x) in p.iter_mut().zip(x) {
+                q.m_in[i] = x;
+            }
+        }
+        scatter(&m_hidden, parts_mut!(m_hidden));
+        scatter(&prev, parts_mut!(s_prev));
+        scatter(&m_out, parts_mut!(m_out));
+        let mut out = [[0; OUTPUTS]; LANES];
+        for (o, c) in counts.into_iter().enumerate() {
+            for (lane, n) in out.iter_mut().zip(lanes_u64(c)) {
+                lane[o] = n;
+            }
+        }
+        out
+    }
 }
 
 /// One network on its own.

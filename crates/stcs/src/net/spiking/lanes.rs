@@ -165,7 +165,14 @@ fn run_h<const Z: bool>(
         // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2
         // (`Isa::detect`, or a test that checked the same).
         #[allow(unsafe_code)]
-        Isa::Avx2 => unsafe { avx2::run::<H>(nets, input, lif, steps) },
+        Isa::Avx2 => unsafe {
+            // Both tasks of the paper have two inputs: a kernel of its own.
+            if input.len() == 2 {
+                avx2::run::<H, 2, 2>(nets, input, lif, steps)
+            } else {
+                avx2::run::<H, 0, MAX_INPUTS>(nets, input, lif, steps)
+            }
+        },
     }, _ => unreachable!("{h} hidden"))
 }
 
@@ -332,16 +339,20 @@ mod avx2 {
     /// instead of from `+0.0`. A sum that starts at `+0.0` is never `-0.0`,
     /// so a `-0.0` term never changes it, and `+0.0 + t` is `t` for every
     /// `t` but `-0.0`.
+    ///
+    /// `NI` is the number of inputs if it is known at compile time, else
+    /// 0 (then it is `input.len()`); `CAP` is the length of the input
+    /// arrays: `NI`, or [`MAX_INPUTS`].
     #[target_feature(enable = "avx2")]
     #[inline(never)]
-    pub(super) fn run<const H: usize>(
+    pub(super) fn run<const H: usize, const NI: usize, const CAP: usize>(
         nets: [&mut Spiking; LANES],
         input: &[f64],
         lif: Lif,
         steps: usize,
     ) -> [[u64; OUTPUTS]; LANES] {
-        let n_in = input.len();
-        debug_assert!(n_in <= MAX_INPUTS);
+        let n_in = if NI > 0 { NI } else { input.len() };
+        debug_assert!(n_in == input.len() && n_in <= CAP && CAP <= MAX_INPUTS);
         let [n0, n1, n2, n3] = nets;
         let mut p = [
             n0.parts_with(H),
@@ -389,8 +400,8 @@ mod avx2 {
             }};
         }
         let canonical = |w: [__m256d; H]| w.map(|w| _mm256_add_pd(w, zero));
-        let mut w_in = [[zero; H]; MAX_INPUTS];
-        let mut m_in = [zero; MAX_INPUTS];
+        let mut w_in = [[zero; H]; CAP];
+        let mut m_in = [zero; CAP];
         for i in 0..n_in {
             w_in[i] = canonical(gather::<H>(rows!(w_in, i, H)));
             m_in[i] = pack([p[0].m_in[i], p[1].m_in[i], p[2].m_in[i], p[3].m_in[i]]);
@@ -406,7 +417,7 @@ mod avx2 {
         let mut m_hidden = gather::<H>(parts!(m_hidden));
         let mut prev = gather::<H>(parts!(s_prev));
         let mut m_out = gather::<OUTPUTS>(parts!(m_out));
-        let mut drive = [zero; MAX_INPUTS];
+        let mut drive = [zero; CAP];
         for (d, &x) in drive.iter_mut().zip(input) {
             *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
         }

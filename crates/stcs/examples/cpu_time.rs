@@ -6,8 +6,10 @@
 //! ```
 //!
 //! `WHAT` is `all` (the default), `activate` (the networks only), `match`
-//! (\[M\] only, e.g. to profile it with `perf record`) or `match-N` (\[M\]
-//! at population size `N` only, e.g. `match-1000`).
+//! (\[M\] only, e.g. to profile it with `perf record`), `match-N` (\[M\]
+//! at population size `N` only, e.g. `match-1000`) or `match-N-H` (the same
+//! with networks built with `H - 2` to `H + 2` hidden neurons, as evolved
+//! populations have: `match-1000-12`).
 //!
 //! Criterion measures wall-clock time, which on a shared machine includes
 //! time spent descheduled. This program times the same workloads (built by
@@ -69,18 +71,30 @@ fn main() -> Result<()> {
     };
     let what = std::env::args().nth(2).unwrap_or_else(|| "all".into());
     let mut sizes = vec![(1000, 4000), (20000, 150)];
+    let mut hidden = None;
     let (nets, matching) = match what.as_str() {
         "all" => (true, true),
         "activate" => (true, false),
         "match" => (false, true),
-        _ => match what.strip_prefix("match-").map(str::parse::<usize>) {
-            Some(Ok(n)) if n >= 1 => {
-                // About 4 M evaluations per round.
-                sizes = vec![(n, (4_000_000 / n).max(1))];
-                (false, true)
+        _ => {
+            let mut spec = what.strip_prefix("match-").unwrap_or("").split('-');
+            let mut number = || spec.next().map(str::parse::<usize>);
+            match (number(), number()) {
+                (Some(Ok(n)), h) if n >= 1 => {
+                    // About 4 M evaluations per round.
+                    sizes = vec![(n, (4_000_000 / n).max(1))];
+                    match h {
+                        None => {}
+                        Some(Ok(h)) if h >= 1 => hidden = Some(h),
+                        _ => bail!("WHAT `{what}`: H must be an integer >= 1"),
+                    }
+                    (false, true)
+                }
+                _ => bail!(
+                    "WHAT `{what}` is not one of all, activate, match, match-N, match-N-H (N, H >= 1)"
+                ),
             }
-            _ => bail!("WHAT `{what}` is not one of all, activate, match, match-N (N >= 1)"),
-        },
+        }
     };
     if nets {
         time_kind::<Spiking>("spiking", rounds)?;
@@ -91,12 +105,17 @@ fn main() -> Result<()> {
     }
     let states = support::match_states();
     for (n, reps) in sizes {
-        let mut tcs = support::match_engine(n);
+        let mut tcs = match hidden {
+            None => support::match_engine(n),
+            // Hidden layers of H - 2 to H + 2 neurons.
+            Some(h) => support::match_engine_with(n, |i| (h + i % 5).saturating_sub(2).max(1)),
+        };
         let ns = best(rounds, reps, |k| {
             black_box(tcs.match_count(black_box(&states[k % support::INPUTS])));
         })?;
+        let mean = tcs.population().summary().hidden_neurons;
         println!(
-            "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s)",
+            "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s, mean hidden {mean:.1})",
             ns / 1000.0,
             n as f64 / ns * 1000.0
         );

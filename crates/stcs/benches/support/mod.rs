@@ -96,12 +96,19 @@ impl Environment for Square {
 /// the GA leaves them: built with 1 to 3 hidden neurons (cycling), then
 /// mutated three times each.
 pub fn match_engine(n: usize) -> Tcs<Spiking, Square> {
+    match_engine_with(n, |i| 1 + i % 3)
+}
+
+/// As [`match_engine`], classifier `i` built with `hidden(i)` hidden
+/// neurons (evolved populations of the paper's tasks reach means of about
+/// 12 on mountain car).
+pub fn match_engine_with(n: usize, hidden: impl Fn(usize) -> usize) -> Tcs<Spiking, Square> {
     let mut rng = rng_from_seed(2024);
     let np = NetParams::default();
     let mut pop = Population::new();
     for i in 0..n {
         let init = InitSpec {
-            hidden: 1 + i % 3,
+            hidden: hidden(i),
             connection_prob: 1.0,
         };
         let mut net = Spiking::random(2, &init, &np, &mut rng);

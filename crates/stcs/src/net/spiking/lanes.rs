@@ -233,6 +233,27 @@ mod avx2 {
         _mm256_set_pd(x[3], x[2], x[1], x[0])
     }
 
+    /// `s[k..k + 4]` as one register (no closures here: a closure does
+    /// not take on the enclosing function's target features, and an
+    /// intrinsic in it becomes a function call).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn four<const N: usize>(s: &[f64; N], k: usize) -> __m256d {
+        _mm256_set_pd(s[k + 3], s[k + 2], s[k + 1], s[k])
+    }
+
+    /// `w + 0.0` in every element: `-0.0` becomes `+0.0`, nothing else
+    /// changes.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn canonical<const N: usize>(mut w: [__m256d; N]) -> [__m256d; N] {
+        let zero = _mm256_setzero_pd();
+        for x in &mut w {
+            *x = _mm256_add_pd(*x, zero);
+        }
+        w
+    }
+
     /// A 4 x 4 transpose: lane `l` of output `k` is lane `k` of input `l`.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -264,8 +285,7 @@ mod avx2 {
         let mut out = [_mm256_setzero_pd(); N];
         let mut k = 0;
         while k + 4 <= N {
-            let row = |s: &[f64; N]| _mm256_set_pd(s[k + 3], s[k + 2], s[k + 1], s[k]);
-            let t = transpose([row(s[0]), row(s[1]), row(s[2]), row(s[3])]);
+            let t = transpose([four(s[0], k), four(s[1], k), four(s[2], k), four(s[3], k)]);
             out[k..k + 4].copy_from_slice(&t);
             k += 4;
         }
@@ -399,7 +419,6 @@ mod avx2 {
                 ]
             }};
         }
-        let canonical = |w: [__m256d; H]| w.map(|w| _mm256_add_pd(w, zero));
         let mut w_in = [[zero; H]; CAP];
         let mut m_in = [zero; CAP];
         for i in 0..n_in {

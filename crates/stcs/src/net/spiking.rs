@@ -228,8 +228,15 @@ impl Spiking {
     /// constant `h` makes the offsets constants.
     #[inline(always)]
     fn parts_with(&mut self, h: usize) -> Parts<'_> {
-        debug_assert_eq!(h, self.h);
-        let l = Layout { n_in: self.n_in, h };
+        self.parts_for(self.n_in, h)
+    }
+
+    /// [`parts_with`](Self::parts_with) for a network with `n_in` inputs:
+    /// a constant `n_in` too makes every offset a constant.
+    #[inline(always)]
+    fn parts_for(&mut self, n_in: usize, h: usize) -> Parts<'_> {
+        debug_assert_eq!((n_in, h), (self.n_in, self.h));
+        let l = Layout { n_in, h };
         let (weights, state) = self.buf.split_at_mut(l.state());
         let (w_in, weights) = weights.split_at(l.w_rec());
         let (w_rec, w_out) = weights.split_at(l.h * l.h);

@@ -373,16 +373,15 @@ mod avx2 {
     ) -> [[u64; OUTPUTS]; LANES] {
         let n_in = if NI > 0 { NI } else { input.len() };
         debug_assert!(n_in == input.len() && n_in <= CAP && CAP <= MAX_INPUTS);
+        // As `activate` asserts: every network takes this input.
+        assert!(nets.iter().all(|n| n.n_in == n_in), "input length");
         let [n0, n1, n2, n3] = nets;
         let mut p = [
-            n0.parts_with(H),
-            n1.parts_with(H),
-            n2.parts_with(H),
-            n3.parts_with(H),
+            n0.parts_for(n_in, H),
+            n1.parts_for(n_in, H),
+            n2.parts_for(n_in, H),
+            n3.parts_for(n_in, H),
         ];
-        for q in &p {
-            debug_assert_eq!(q.m_in.len(), n_in);
-        }
         let l = LifLanes {
             a: _mm256_set1_pd(lif.a),
             b: _mm256_set1_pd(lif.b),

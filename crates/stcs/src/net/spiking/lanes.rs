@@ -246,12 +246,11 @@ mod avx2 {
     /// changes.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn canonical<const N: usize>(mut w: [__m256d; N]) -> [__m256d; N] {
+    fn canonical<const N: usize>(w: &mut [__m256d; N]) {
         let zero = _mm256_setzero_pd();
-        for x in &mut w {
+        for x in w {
             *x = _mm256_add_pd(*x, zero);
         }
-        w
     }
 
     /// A 4 x 4 transpose: lane `l` of output `k` is lane `k` of input `l`.
@@ -270,11 +269,12 @@ mod avx2 {
         ]
     }
 
-    /// Element `k` of each network's `src` in lane `l` of output `k`,
-    /// for the `N` first elements.
+    /// Element `k` of each network's `src` into lane `l` of `dst[k]`, for
+    /// the `N` first elements (in place: for large layers a returned array
+    /// is a copy).
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn gather<const N: usize>(src: [&[f64]; LANES]) -> [__m256d; N] {
+    fn gather<const N: usize>(dst: &mut [__m256d; N], src: [&[f64]; LANES]) {
         let [s0, s1, s2, s3] = src;
         let s: [&[f64; N]; LANES] = [
             s0[..N].try_into().expect("N elements"),
@@ -282,18 +282,16 @@ mod avx2 {
             s2[..N].try_into().expect("N elements"),
             s3[..N].try_into().expect("N elements"),
         ];
-        let mut out = [_mm256_setzero_pd(); N];
         let mut k = 0;
         while k + 4 <= N {
             let t = transpose([four(s[0], k), four(s[1], k), four(s[2], k), four(s[3], k)]);
-            out[k..k + 4].copy_from_slice(&t);
+            dst[k..k + 4].copy_from_slice(&t);
             k += 4;
         }
         while k < N {
-            out[k] = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
+            dst[k] = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
             k += 1;
         }
-        out
     }
 
     /// The reverse of [`gather`]: lane `l` of `src[k]` into element `k`
@@ -350,6 +348,65 @@ mod avx2 {
             let spike = _mm256_cmp_pd::<_CMP_GT_OQ>(v, self.threshold);
             *m = _mm256_blendv_pd(v, self.c, spike);
             spike
+        }
+    }
+
+    /// One batch's network step: the weights, the potentials, the output
+    /// spike counts so far and scratch for the hidden currents.
+    struct Step<'a, const H: usize, const CAP: usize> {
+        l: LifLanes,
+        n_in: usize,
+        /// Each input plus `a`.
+        drive: &'a [__m256d; CAP],
+        w_in: &'a [[__m256d; H]; CAP],
+        w_rec: &'a [[__m256d; H]; H],
+        w_out: &'a [[__m256d; H]; OUTPUTS],
+        m_in: &'a mut [__m256d; CAP],
+        m_hidden: &'a mut [__m256d; H],
+        m_out: &'a mut [__m256d; OUTPUTS],
+        counts: [__m256i; OUTPUTS],
+        current: [__m256d; H],
+    }
+
+    impl<const H: usize, const CAP: usize> Step<'_, H, CAP> {
+        /// One network step from the previous step's hidden spikes `prev`;
+        /// this step's go to `spikes`.
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        fn step(&mut self, prev: &[__m256d; H], spikes: &mut [__m256d; H]) {
+            let l = self.l;
+            let current = &mut self.current;
+            // This step's input currents of the hidden neurons.
+            if self.n_in == 0 {
+                *current = [l.zero; H];
+            } else {
+                let s = l.step(&mut self.m_in[0], self.drive[0]);
+                for j in 0..H {
+                    current[j] = _mm256_and_pd(self.w_in[0][j], s);
+                }
+            }
+            for i in 1..self.n_in {
+                let s = l.step(&mut self.m_in[i], self.drive[i]);
+                for j in 0..H {
+                    current[j] = _mm256_add_pd(current[j], _mm256_and_pd(self.w_in[i][j], s));
+                }
+            }
+            for j in 0..H {
+                let mut i = current[j];
+                for k in 0..H {
+                    i = _mm256_add_pd(i, _mm256_and_pd(self.w_rec[j][k], prev[k]));
+                }
+                spikes[j] = l.step(&mut self.m_hidden[j], _mm256_add_pd(i, l.a));
+            }
+            for o in 0..OUTPUTS {
+                let mut i = _mm256_and_pd(self.w_out[o][0], spikes[0]);
+                for j in 1..H {
+                    i = _mm256_add_pd(i, _mm256_and_pd(self.w_out[o][j], spikes[j]));
+                }
+                let s = l.step(&mut self.m_out[o], _mm256_add_pd(i, l.a));
+                // A spike's mask is -1 as an integer.
+                self.counts[o] = _mm256_sub_epi64(self.counts[o], _mm256_castpd_si256(s));
+            }
         }
     }
 
@@ -421,59 +478,57 @@ mod avx2 {
         let mut w_in = [[zero; H]; CAP];
         let mut m_in = [zero; CAP];
         for i in 0..n_in {
-            w_in[i] = canonical(gather::<H>(rows!(w_in, i, H)));
+            gather(&mut w_in[i], rows!(w_in, i, H));
+            canonical(&mut w_in[i]);
             m_in[i] = pack([p[0].m_in[i], p[1].m_in[i], p[2].m_in[i], p[3].m_in[i]]);
         }
         let mut w_rec = [[zero; H]; H];
         for (j, w) in w_rec.iter_mut().enumerate() {
-            *w = canonical(gather::<H>(rows!(w_rec, j, H)));
+            gather(w, rows!(w_rec, j, H));
+            canonical(w);
         }
         let mut w_out = [[zero; H]; OUTPUTS];
         for (o, w) in w_out.iter_mut().enumerate() {
-            *w = canonical(gather::<H>(rows!(w_out, o, H)));
+            gather(w, rows!(w_out, o, H));
+            canonical(w);
         }
-        let mut m_hidden = gather::<H>(parts!(m_hidden));
-        let mut prev = gather::<H>(parts!(s_prev));
-        let mut m_out = gather::<OUTPUTS>(parts!(m_out));
+        let mut m_hidden = [zero; H];
+        gather(&mut m_hidden, parts!(m_hidden));
+        let mut prev = [zero; H];
+        gather(&mut prev, parts!(s_prev));
+        let mut m_out = [zero; OUTPUTS];
+        gather(&mut m_out, parts!(m_out));
         let mut drive = [zero; CAP];
         for (d, &x) in drive.iter_mut().zip(input) {
             *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
         }
-        let mut counts: [__m256i; OUTPUTS] = [_mm256_setzero_si256(); OUTPUTS];
-        for _ in 0..steps {
-            // This step's input currents of the hidden neurons.
-            let mut current = [zero; H];
-            if n_in > 0 {
-                let s = l.step(&mut m_in[0], drive[0]);
-                for j in 0..H {
-                    current[j] = _mm256_and_pd(w_in[0][j], s);
-                }
-            }
-            for i in 1..n_in {
-                let s = l.step(&mut m_in[i], drive[i]);
-                for j in 0..H {
-                    current[j] = _mm256_add_pd(current[j], _mm256_and_pd(w_in[i][j], s));
-                }
-            }
-            let mut spikes = [zero; H];
-            for j in 0..H {
-                let mut i = current[j];
-                for k in 0..H {
-                    i = _mm256_add_pd(i, _mm256_and_pd(w_rec[j][k], prev[k]));
-                }
-                spikes[j] = l.step(&mut m_hidden[j], _mm256_add_pd(i, l.a));
-            }
-            for o in 0..OUTPUTS {
-                let mut i = _mm256_and_pd(w_out[o][0], spikes[0]);
-                for j in 1..H {
-                    i = _mm256_add_pd(i, _mm256_and_pd(w_out[o][j], spikes[j]));
-                }
-                let s = l.step(&mut m_out[o], _mm256_add_pd(i, l.a));
-                // A spike's mask is -1 as an integer.
-                counts[o] = _mm256_sub_epi64(counts[o], _mm256_castpd_si256(s));
-            }
+        let mut net = Step {
+            l,
+            n_in,
+            drive: &drive,
+            w_in: &w_in,
+            w_rec: &w_rec,
+            w_out: &w_out,
+            m_in: &mut m_in,
+            m_hidden: &mut m_hidden,
+            m_out: &mut m_out,
+            counts: [_mm256_setzero_si256(); OUTPUTS],
+            current: [zero; H],
+        };
+        // Two spike buffers in turn (for large layers, a copy per step
+        // would cost more than the step).
+        let mut spikes = [zero; H];
+        let mut left = steps;
+        while left >= 2 {
+            net.step(&prev, &mut spikes);
+            net.step(&spikes, &mut prev);
+            left -= 2;
+        }
+        if left == 1 {
+            net.step(&prev, &mut spikes);
             prev = spikes;
         }
+        let counts = net.counts;
         for (i, m) in m_in[..n_in].iter().enumerate() {
             let x = lanes(*m);
             for (q, x) in p.iter_mut().zip(x) {

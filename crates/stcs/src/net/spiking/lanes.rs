@@ -20,12 +20,14 @@
 //! (`NetParams::persist_state`) every network is reset before it is
 //! queued, as `activate` resets it.
 //!
-//! The kernel is compiled twice: for the portable x86-64 baseline (SSE2,
-//! two lanes per register) and, on x86-64, for AVX2, where one register
-//! holds all four lanes and the whole state fits in registers. The AVX2
-//! copy runs where the CPU has it ([`Isa::detect`]). Both do the same IEEE
-//! operations in the same order (Rust never fuses a multiply and an add),
-//! so their results are bit for bit the same; a unit test checks it.
+//! There are two kernels: [`run`], portable Rust that the compiler
+//! vectorises for the x86-64 baseline (SSE2, two lanes per register), and
+//! on x86-64 a copy written with AVX2 intrinsics (module `avx2`), one
+//! 256-bit register per lane array. The AVX2 copy runs where the CPU has it
+//! ([`Isa::detect`]). Both do the same IEEE operations on the same terms in
+//! the same order (Rust never fuses a multiply and an add; the one
+//! rearrangement in `avx2` is exact, see there), so their results are bit
+//! for bit the same; a unit test checks it.
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, InputCoding, NetParams, Network};
@@ -370,7 +372,9 @@ mod avx2 {
 
     impl<const H: usize, const CAP: usize> Step<'_, H, CAP> {
         /// One network step from the previous step's hidden spikes `prev`;
-        /// this step's go to `spikes`.
+        /// this step's go to `spikes`. (The indices address several arrays
+        /// at once, as in the scalar kernel.)
+        #[allow(clippy::needless_range_loop)]
         #[target_feature(enable = "avx2")]
         #[inline]
         fn step(&mut self, prev: &[__m256d; H], spikes: &mut [__m256d; H]) {
@@ -600,9 +604,8 @@ fn add_gated(acc: &mut Lane, w: &Lane, s: &Mask) {
 }
 
 /// `steps` network steps of [`LANES`] networks with `H` hidden neurons
-/// each; returns each network's output spike counts. Always inlined, so
-/// that each of [`run_portable`] and [`run_avx2`] holds a copy compiled
-/// for its instruction set.
+/// each; returns each network's output spike counts. Inlined into
+/// [`run_portable`]; the AVX2 copy is module `avx2`.
 #[inline(always)]
 fn run<const H: usize, const ZERO_C: bool>(
     mut nets: [&mut Spiking; LANES],

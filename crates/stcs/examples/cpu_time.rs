@@ -2,8 +2,14 @@
 //! shape, and one \[M\] formation at N = 1000 and N = 20000.
 //!
 //! ```text
-//! cargo run --release -p stcs --example cpu_time [-- ROUNDS]
+//! cargo run --release -p stcs --example cpu_time [-- ROUNDS [WHAT]]
 //! ```
+//!
+//! `WHAT` is `all` (the default), `activate` (the networks only), `match`
+//! (\[M\] only, e.g. to profile it with `perf record`), `match-N` (\[M\]
+//! at population size `N` only, e.g. `match-1000`) or `match-N-H` (the same
+//! with networks built with `H - 2` to `H + 2` hidden neurons, as evolved
+//! populations have: `match-1000-12`).
 //!
 //! Criterion measures wall-clock time, which on a shared machine includes
 //! time spent descheduled. This program times the same workloads (built by
@@ -63,16 +69,53 @@ fn main() -> Result<()> {
             _ => bail!("ROUNDS `{a}` is out of range: expected an integer >= 1"),
         },
     };
-    time_kind::<Spiking>("spiking", rounds)?;
-    time_kind::<Mlp>("mlp", rounds)?;
+    let what = std::env::args().nth(2).unwrap_or_else(|| "all".into());
+    let mut sizes = vec![(1000, 4000), (20000, 150)];
+    let mut hidden = None;
+    let (nets, matching) = match what.as_str() {
+        "all" => (true, true),
+        "activate" => (true, false),
+        "match" => (false, true),
+        _ => {
+            let mut spec = what.strip_prefix("match-").unwrap_or("").split('-');
+            let mut number = || spec.next().map(str::parse::<usize>);
+            match (number(), number()) {
+                (Some(Ok(n)), h) if n >= 1 => {
+                    // About 4 M evaluations per round.
+                    sizes = vec![(n, (4_000_000 / n).max(1))];
+                    match h {
+                        None => {}
+                        Some(Ok(h)) if h >= 1 => hidden = Some(h),
+                        _ => bail!("WHAT `{what}`: H must be an integer >= 1"),
+                    }
+                    (false, true)
+                }
+                _ => bail!(
+                    "WHAT `{what}` is not one of all, activate, match, match-N, match-N-H (N, H >= 1)"
+                ),
+            }
+        }
+    };
+    if nets {
+        time_kind::<Spiking>("spiking", rounds)?;
+        time_kind::<Mlp>("mlp", rounds)?;
+    }
+    if !matching {
+        return Ok(());
+    }
     let states = support::match_states();
-    for (n, reps) in [(1000, 4000), (20000, 150)] {
-        let mut tcs = support::match_engine(n);
+    for (n, reps) in sizes {
+        let mut tcs = match hidden {
+            None => support::match_engine(n),
+            // Hidden layers of H - 2 to H + 2 neurons.
+            Some(h) => support::match_engine_with(n, |i| (h + i % 5).saturating_sub(2).max(1)),
+        };
         let ns = best(rounds, reps, |k| {
             black_box(tcs.match_count(black_box(&states[k % support::INPUTS])));
         })?;
+        let mean = tcs.population().summary().hidden_neurons;
         println!(
-            "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s)",
+            "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s, mean hidden {mean:.1})",
             ns / 1000.0,
             n as f64 / ns * 1000.0
         );

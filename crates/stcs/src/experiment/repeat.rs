@@ -351,7 +351,7 @@ impl<E: Engine> Repeat<E> {
             }
         }
         self.progress.trial = trial;
-        if trial % self.spec.metrics_interval == 0 || trial == self.spec.trials {
+        if trial.is_multiple_of(self.spec.metrics_interval) || trial == self.spec.trials {
             Ok(Some(self.close_window(elapsed_s)))
         } else {
             Ok(None)

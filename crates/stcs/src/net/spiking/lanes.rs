@@ -20,12 +20,14 @@
 //! (`NetParams::persist_state`) every network is reset before it is
 //! queued, as `activate` resets it.
 //!
-//! The kernel is compiled twice: for the portable x86-64 baseline (SSE2,
-//! two lanes per register) and, on x86-64, for AVX2, where one register
-//! holds all four lanes and the whole state fits in registers. The AVX2
-//! copy runs where the CPU has it ([`Isa::detect`]). Both do the same IEEE
-//! operations in the same order (Rust never fuses a multiply and an add),
-//! so their results are bit for bit the same; a unit test checks it.
+//! There are two kernels: [`run`], portable Rust that the compiler
+//! vectorises for the x86-64 baseline (SSE2, two lanes per register), and
+//! on x86-64 a copy written with AVX2 intrinsics (module `avx2`), one
+//! 256-bit register per lane array. The AVX2 copy runs where the CPU has it
+//! ([`Isa::detect`]). Both do the same IEEE operations on the same terms in
+//! the same order (Rust never fuses a multiply and an add; the one
+//! rearrangement in `avx2` is exact, see there), so their results are bit
+//! for bit the same; a unit test checks it.
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, InputCoding, NetParams, Network};
@@ -165,7 +167,14 @@ fn run_h<const Z: bool>(
         // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2
         // (`Isa::detect`, or a test that checked the same).
         #[allow(unsafe_code)]
-        Isa::Avx2 => unsafe { run_avx2::<H, Z>(nets, input, lif, steps) },
+        Isa::Avx2 => unsafe {
+            // Both tasks of the paper have two inputs: a kernel of its own.
+            if input.len() == 2 {
+                avx2::run::<H, 2, 2>(nets, input, lif, steps)
+            } else {
+                avx2::run::<H, 0, MAX_INPUTS>(nets, input, lif, steps)
+            }
+        },
     }, _ => unreachable!("{h} hidden"))
 }
 
@@ -180,17 +189,367 @@ fn run_portable<const H: usize, const Z: bool>(
     run::<H, Z>(nets, input, lif, steps)
 }
 
-/// [`run`] compiled for AVX2: callable only where the CPU has it.
+/// [`run`] written out in AVX2 instructions, one 256-bit register per
+/// lane array: callable only where the CPU has AVX2.
+///
+/// Left to the auto-vectoriser, [`run`] became about 390 instructions per
+/// network evaluation on the \[M\] bench (`valgrind --tool=callgrind`):
+/// half-width (128-bit) operations, spike comparisons turned into `u64`
+/// masks through packs and shuffles, and each weight moved into its lane
+/// one scalar at a time. Here every lane operation is one instruction, the
+/// spike mask is the comparison's result itself, and the four networks'
+/// buffers are transposed four elements at a time.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[inline(never)]
-fn run_avx2<const H: usize, const Z: bool>(
-    nets: [&mut Spiking; LANES],
-    input: &[f64],
-    lif: Lif,
-    steps: usize,
-) -> [[u64; OUTPUTS]; LANES] {
-    run::<H, Z>(nets, input, lif, steps)
+mod avx2 {
+    use super::{Lif, Spiking, LANES, MAX_INPUTS, OUTPUTS};
+    use std::arch::x86_64::{
+        __m256d, __m256i, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd, _mm256_castpd_si256,
+        _mm256_cmp_pd, _mm256_extract_epi64, _mm256_max_pd, _mm256_mul_pd, _mm256_permute2f128_pd,
+        _mm256_set1_pd, _mm256_set_pd, _mm256_setzero_pd, _mm256_setzero_si256, _mm256_sub_epi64,
+        _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _CMP_GT_OQ,
+    };
+
+    /// The four lanes of `v` as integers.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes_u64(v: __m256i) -> [u64; LANES] {
+        [
+            _mm256_extract_epi64::<0>(v) as u64,
+            _mm256_extract_epi64::<1>(v) as u64,
+            _mm256_extract_epi64::<2>(v) as u64,
+            _mm256_extract_epi64::<3>(v) as u64,
+        ]
+    }
+
+    /// The four lanes of `v`, bit for bit.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn lanes(v: __m256d) -> [f64; LANES] {
+        lanes_u64(_mm256_castpd_si256(v)).map(f64::from_bits)
+    }
+
+    /// Four values as one register, `x[0]` in lane 0.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn pack(x: [f64; LANES]) -> __m256d {
+        _mm256_set_pd(x[3], x[2], x[1], x[0])
+    }
+
+    /// `s[k..k + 4]` as one register (no closures here: a closure does
+    /// not take on the enclosing function's target features, and an
+    /// intrinsic in it becomes a function call).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn four<const N: usize>(s: &[f64; N], k: usize) -> __m256d {
+        _mm256_set_pd(s[k + 3], s[k + 2], s[k + 1], s[k])
+    }
+
+    /// `w + 0.0` in every element: `-0.0` becomes `+0.0`, nothing else
+    /// changes.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn canonical<const N: usize>(w: &mut [__m256d; N]) {
+        let zero = _mm256_setzero_pd();
+        for x in w {
+            *x = _mm256_add_pd(*x, zero);
+        }
+    }
+
+    /// A 4 x 4 transpose: lane `l` of output `k` is lane `k` of input `l`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
+        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
+        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
+        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
+        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+
+    /// Element `k` of each network's `src` into lane `l` of `dst[k]`, for
+    /// the `N` first elements (in place: for large layers a returned array
+    /// is a copy).
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn gather<const N: usize>(dst: &mut [__m256d; N], src: [&[f64]; LANES]) {
+        let [s0, s1, s2, s3] = src;
+        let s: [&[f64; N]; LANES] = [
+            s0[..N].try_into().expect("N elements"),
+            s1[..N].try_into().expect("N elements"),
+            s2[..N].try_into().expect("N elements"),
+            s3[..N].try_into().expect("N elements"),
+        ];
+        let mut k = 0;
+        while k + 4 <= N {
+            let t = transpose([four(s[0], k), four(s[1], k), four(s[2], k), four(s[3], k)]);
+            dst[k..k + 4].copy_from_slice(&t);
+            k += 4;
+        }
+        while k < N {
+            dst[k] = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
+            k += 1;
+        }
+    }
+
+    /// The reverse of [`gather`]: lane `l` of `src[k]` into element `k`
+    /// of network `l`'s `dst`.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn scatter<const N: usize>(src: &[__m256d; N], dst: [&mut [f64]; LANES]) {
+        let [d0, d1, d2, d3] = dst;
+        let d: [&mut [f64; N]; LANES] = [
+            (&mut d0[..N]).try_into().expect("N elements"),
+            (&mut d1[..N]).try_into().expect("N elements"),
+            (&mut d2[..N]).try_into().expect("N elements"),
+            (&mut d3[..N]).try_into().expect("N elements"),
+        ];
+        let [d0, d1, d2, d3] = d;
+        let mut k = 0;
+        while k + 4 <= N {
+            let rows = transpose([src[k], src[k + 1], src[k + 2], src[k + 3]]);
+            d0[k..k + 4].copy_from_slice(&lanes(rows[0]));
+            d1[k..k + 4].copy_from_slice(&lanes(rows[1]));
+            d2[k..k + 4].copy_from_slice(&lanes(rows[2]));
+            d3[k..k + 4].copy_from_slice(&lanes(rows[3]));
+            k += 4;
+        }
+        while k < N {
+            let x = lanes(src[k]);
+            (d0[k], d1[k], d2[k], d3[k]) = (x[0], x[1], x[2], x[3]);
+            k += 1;
+        }
+    }
+
+    /// The LIF constants in every lane.
+    #[derive(Clone, Copy)]
+    struct LifLanes {
+        a: __m256d,
+        b: __m256d,
+        c: __m256d,
+        threshold: __m256d,
+        zero: __m256d,
+    }
+
+    impl LifLanes {
+        /// [`Lif::step`] in every lane, given `i + a` (the scalar code adds
+        /// `a` to the current first, so this is the same rounding): the
+        /// same function bit for bit for the states this kernel sees, as
+        /// for `Lif::step_lanes`. `max_pd(x, 0)` is `x > 0 ? x : +0.0`,
+        /// the comparison is `v > threshold` (all ones if true), and the
+        /// reset takes `c` where that mask is set.
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        fn step(self, m: &mut __m256d, i_plus_a: __m256d) -> __m256d {
+            let x = _mm256_add_pd(*m, _mm256_sub_pd(i_plus_a, _mm256_mul_pd(self.b, *m)));
+            let v = _mm256_max_pd(x, self.zero);
+            let spike = _mm256_cmp_pd::<_CMP_GT_OQ>(v, self.threshold);
+            *m = _mm256_blendv_pd(v, self.c, spike);
+            spike
+        }
+    }
+
+    /// One batch's network step: the weights, the potentials, the output
+    /// spike counts so far and scratch for the hidden currents.
+    struct Step<'a, const H: usize, const CAP: usize> {
+        l: LifLanes,
+        n_in: usize,
+        /// Each input plus `a`.
+        drive: &'a [__m256d; CAP],
+        w_in: &'a [[__m256d; H]; CAP],
+        w_rec: &'a [[__m256d; H]; H],
+        w_out: &'a [[__m256d; H]; OUTPUTS],
+        m_in: &'a mut [__m256d; CAP],
+        m_hidden: &'a mut [__m256d; H],
+        m_out: &'a mut [__m256d; OUTPUTS],
+        counts: [__m256i; OUTPUTS],
+        current: [__m256d; H],
+    }
+
+    impl<const H: usize, const CAP: usize> Step<'_, H, CAP> {
+        /// One network step from the previous step's hidden spikes `prev`;
+        /// this step's go to `spikes`. (The indices address several arrays
+        /// at once, as in the scalar kernel.)
+        #[allow(clippy::needless_range_loop)]
+        #[target_feature(enable = "avx2")]
+        #[inline]
+        fn step(&mut self, prev: &[__m256d; H], spikes: &mut [__m256d; H]) {
+            let l = self.l;
+            let current = &mut self.current;
+            // This step's input currents of the hidden neurons.
+            if self.n_in == 0 {
+                *current = [l.zero; H];
+            } else {
+                let s = l.step(&mut self.m_in[0], self.drive[0]);
+                for j in 0..H {
+                    current[j] = _mm256_and_pd(self.w_in[0][j], s);
+                }
+            }
+            for i in 1..self.n_in {
+                let s = l.step(&mut self.m_in[i], self.drive[i]);
+                for j in 0..H {
+                    current[j] = _mm256_add_pd(current[j], _mm256_and_pd(self.w_in[i][j], s));
+                }
+            }
+            for j in 0..H {
+                let mut i = current[j];
+                for k in 0..H {
+                    i = _mm256_add_pd(i, _mm256_and_pd(self.w_rec[j][k], prev[k]));
+                }
+                spikes[j] = l.step(&mut self.m_hidden[j], _mm256_add_pd(i, l.a));
+            }
+            for o in 0..OUTPUTS {
+                let mut i = _mm256_and_pd(self.w_out[o][0], spikes[0]);
+                for j in 1..H {
+                    i = _mm256_add_pd(i, _mm256_and_pd(self.w_out[o][j], spikes[j]));
+                }
+                let s = l.step(&mut self.m_out[o], _mm256_add_pd(i, l.a));
+                // A spike's mask is -1 as an integer.
+                self.counts[o] = _mm256_sub_epi64(self.counts[o], _mm256_castpd_si256(s));
+            }
+        }
+    }
+
+    /// See [`super::run`]: every lane adds the same terms in the same
+    /// order. One change is exact: the weights are made `+0.0` where they
+    /// are `-0.0` (`w + 0.0`), and each sum starts from its first term
+    /// instead of from `+0.0`. A sum that starts at `+0.0` is never `-0.0`,
+    /// so a `-0.0` term never changes it, and `+0.0 + t` is `t` for every
+    /// `t` but `-0.0`.
+    ///
+    /// `NI` is the number of inputs if it is known at compile time, else
+    /// 0 (then it is `input.len()`); `CAP` is the length of the input
+    /// arrays: `NI`, or [`MAX_INPUTS`].
+    #[target_feature(enable = "avx2")]
+    #[inline(never)]
+    pub(super) fn run<const H: usize, const NI: usize, const CAP: usize>(
+        nets: [&mut Spiking; LANES],
+        input: &[f64],
+        lif: Lif,
+        steps: usize,
+    ) -> [[u64; OUTPUTS]; LANES] {
+        let n_in = if NI > 0 { NI } else { input.len() };
+        debug_assert!(n_in == input.len() && n_in <= CAP && CAP <= MAX_INPUTS);
+        // As `activate` asserts: every network takes this input.
+        assert!(nets.iter().all(|n| n.n_in == n_in), "input length");
+        let [n0, n1, n2, n3] = nets;
+        let mut p = [
+            n0.parts_for(n_in, H),
+            n1.parts_for(n_in, H),
+            n2.parts_for(n_in, H),
+            n3.parts_for(n_in, H),
+        ];
+        let l = LifLanes {
+            a: _mm256_set1_pd(lif.a),
+            b: _mm256_set1_pd(lif.b),
+            c: _mm256_set1_pd(lif.c),
+            threshold: _mm256_set1_pd(lif.threshold),
+            zero: _mm256_setzero_pd(),
+        };
+        let zero = l.zero;
+        macro_rules! parts {
+            ($part:ident) => {
+                [&*p[0].$part, &*p[1].$part, &*p[2].$part, &*p[3].$part]
+            };
+        }
+        macro_rules! parts_mut {
+            ($part:ident) => {{
+                let [q0, q1, q2, q3] = &mut p;
+                [
+                    &mut *q0.$part,
+                    &mut *q1.$part,
+                    &mut *q2.$part,
+                    &mut *q3.$part,
+                ]
+            }};
+        }
+        // Row `$r` (of `$n` elements) of part `$part` of each network.
+        macro_rules! rows {
+            ($part:ident, $r:expr, $n:expr) => {{
+                let (r, n) = ($r, $n);
+                [
+                    &p[0].$part[r * n..],
+                    &p[1].$part[r * n..],
+                    &p[2].$part[r * n..],
+                    &p[3].$part[r * n..],
+                ]
+            }};
+        }
+        let mut w_in = [[zero; H]; CAP];
+        let mut m_in = [zero; CAP];
+        for i in 0..n_in {
+            gather(&mut w_in[i], rows!(w_in, i, H));
+            canonical(&mut w_in[i]);
+            m_in[i] = pack([p[0].m_in[i], p[1].m_in[i], p[2].m_in[i], p[3].m_in[i]]);
+        }
+        let mut w_rec = [[zero; H]; H];
+        for (j, w) in w_rec.iter_mut().enumerate() {
+            gather(w, rows!(w_rec, j, H));
+            canonical(w);
+        }
+        let mut w_out = [[zero; H]; OUTPUTS];
+        for (o, w) in w_out.iter_mut().enumerate() {
+            gather(w, rows!(w_out, o, H));
+            canonical(w);
+        }
+        let mut m_hidden = [zero; H];
+        gather(&mut m_hidden, parts!(m_hidden));
+        let mut prev = [zero; H];
+        gather(&mut prev, parts!(s_prev));
+        let mut m_out = [zero; OUTPUTS];
+        gather(&mut m_out, parts!(m_out));
+        let mut drive = [zero; CAP];
+        for (d, &x) in drive.iter_mut().zip(input) {
+            *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
+        }
+        let mut net = Step {
+            l,
+            n_in,
+            drive: &drive,
+            w_in: &w_in,
+            w_rec: &w_rec,
+            w_out: &w_out,
+            m_in: &mut m_in,
+            m_hidden: &mut m_hidden,
+            m_out: &mut m_out,
+            counts: [_mm256_setzero_si256(); OUTPUTS],
+            current: [zero; H],
+        };
+        // Two spike buffers in turn (for large layers, a copy per step
+        // would cost more than the step).
+        let mut spikes = [zero; H];
+        let mut left = steps;
+        while left >= 2 {
+            net.step(&prev, &mut spikes);
+            net.step(&spikes, &mut prev);
+            left -= 2;
+        }
+        if left == 1 {
+            net.step(&prev, &mut spikes);
+            prev = spikes;
+        }
+        let counts = net.counts;
+        for (i, m) in m_in[..n_in].iter().enumerate() {
+            let x = lanes(*m);
+            for (q, x) in p.iter_mut().zip(x) {
+                q.m_in[i] = x;
+            }
+        }
+        scatter(&m_hidden, parts_mut!(m_hidden));
+        scatter(&prev, parts_mut!(s_prev));
+        scatter(&m_out, parts_mut!(m_out));
+        let mut out = [[0; OUTPUTS]; LANES];
+        for (o, c) in counts.into_iter().enumerate() {
+            for (lane, n) in out.iter_mut().zip(lanes_u64(c)) {
+                lane[o] = n;
+            }
+        }
+        out
+    }
 }
 
 /// One network on its own.
@@ -245,9 +604,8 @@ fn add_gated(acc: &mut Lane, w: &Lane, s: &Mask) {
 }
 
 /// `steps` network steps of [`LANES`] networks with `H` hidden neurons
-/// each; returns each network's output spike counts. Always inlined, so
-/// that each of [`run_portable`] and [`run_avx2`] holds a copy compiled
-/// for its instruction set.
+/// each; returns each network's output spike counts. Inlined into
+/// [`run_portable`]; the AVX2 copy is module `avx2`.
 #[inline(always)]
 fn run<const H: usize, const ZERO_C: bool>(
     mut nets: [&mut Spiking; LANES],

@@ -172,7 +172,7 @@ fn extend(
     if trials == old {
         return Ok(());
     }
-    if old % config.metrics_interval != 0 {
+    if !old.is_multiple_of(config.metrics_interval) {
         bail!(
             "cannot extend the run: its {old} trials are not a multiple of metrics_interval {}, so its last metrics window is partial",
             config.metrics_interval

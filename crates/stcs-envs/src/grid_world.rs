@@ -632,6 +632,7 @@ mod tests {
             out1,
             out2,
             dont_match,
+            extra: 0,
         };
         assert_eq!(w.decode(act(true, true, false)), Some(NORTH));
         assert_eq!(w.decode(act(true, false, false)), Some(EAST));

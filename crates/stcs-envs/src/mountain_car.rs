@@ -705,6 +705,7 @@ mod tests {
             out1,
             out2,
             dont_match: false,
+            extra: 0,
         };
         assert_eq!(c.decode(act(true, true)), Some(FORWARD));
         assert_eq!(c.decode(act(false, false)), Some(BACKWARD));

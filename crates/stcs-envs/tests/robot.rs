@@ -339,6 +339,7 @@ fn decode_all_four_bit_patterns() {
         out1,
         out2,
         dont_match: false,
+        extra: 0,
     };
     assert_eq!(robot.decode(act(true, true)), Some(0));
     assert_eq!(robot.decode(act(true, false)), Some(1));

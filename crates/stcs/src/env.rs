@@ -72,8 +72,13 @@ pub struct Optimum {
 /// subsumption probes and the optimum have defaults.
 ///
 /// Limits a new environment meets:
-/// - at most four actions: a network has two action output bits (and a
-///   "don't match" bit), and [`decode`] maps the two bits to an action;
+/// - actions: a network has `k` action output bits (and a "don't match"
+///   bit), `k = engine.net.action_bits`, the paper's 2 by default, and
+///   [`decode`] maps the bits to an action. Two bits name at most four
+///   actions; an environment with more actions needs `k` with `2^k >=
+///   n_actions()` (at most 8 bits), and [`decode_binary`] is the natural
+///   extension of the paper's binary decoding. The engine refuses a
+///   config whose bits are too few;
 /// - [`decode`] returning `None` means those bits advocate nothing: the
 ///   classifier is left out of \[M\] (covering keeps drawing random networks
 ///   until one advocates each action);
@@ -88,8 +93,8 @@ pub trait Environment: Clone + Debug + Send + Sync + 'static {
     /// Number of observed state variables (network inputs).
     fn state_dim(&self) -> usize;
 
-    /// Number of actions; actions are `0..n_actions()`, at most 4 (two
-    /// action bits).
+    /// Number of actions; actions are `0..n_actions()`, at most `2^k` for
+    /// `k` action bits (`engine.net.action_bits`; 4 for the paper's two).
     fn n_actions(&self) -> usize;
 
     /// `(low, high)` of each observed variable, used to scale it into `[0, 1]`
@@ -111,10 +116,11 @@ pub trait Environment: Clone + Debug + Send + Sync + 'static {
     /// Carry out `action`, write the next observation to `obs`.
     fn step<R: Rng + ?Sized>(&mut self, action: usize, rng: &mut R, obs: &mut [f64]) -> Outcome;
 
-    /// The action advocated by a network's two action bits (`out1`, `out2`
-    /// of the [`Activation`]; the engine has already checked the
-    /// don't-match bit), or `None` if those bits advocate nothing: such a
-    /// classifier does not join \[M\] in that state.
+    /// The action advocated by a network's action bits (`out1`, `out2` of
+    /// the [`Activation`] for the paper's two bits, [`Activation::bit`] or
+    /// [`Activation::code`] for any number; the engine has already checked
+    /// the don't-match bit), or `None` if those bits advocate nothing: such
+    /// a classifier does not join \[M\] in that state.
     fn decode(&self, activation: Activation) -> Option<usize>;
 
     /// The true (noise-free) state, for paths and traces. The default is
@@ -149,6 +155,53 @@ pub trait Environment: Clone + Debug + Send + Sync + 'static {
     /// Estimated optimal agent and macro steps for `t_drop`, if known.
     fn optimum(&self, _t_drop: usize) -> Option<Optimum> {
         None
+    }
+}
+
+/// The fewest action bits that name `n_actions` actions as binary
+/// numbers: the smallest `k >= 1` with `2^k >= n_actions` (1 for up to two
+/// actions, 2 for four, 3 for eight, 8 for 256).
+pub fn bits_for_actions(n_actions: usize) -> usize {
+    let mut k = 1;
+    while k < usize::BITS as usize && (1usize << k) < n_actions {
+        k += 1;
+    }
+    k
+}
+
+/// The binary decoding of `k` action bits into one of `n_actions` actions:
+/// the bits read as a binary number, output 1 the most significant
+/// ([`Activation::code`]), is the action; a number `>= n_actions` names no
+/// action (`None`: such a classifier is in no action's niche in that
+/// state).
+///
+/// For `k = 2` and four actions this is the paper's decoding of the grid
+/// world (`00` -> 0, `01` -> 1, `10` -> 2, `11` -> 3). It is this project's
+/// extension for more than four actions (docs/DEVIATIONS.md): with `k =
+/// bits_for_actions(n)` every action has exactly one code and fewer than
+/// half of the codes are unused, so a random network advocates each action
+/// equally often, and a mutation of one output's connections moves the
+/// advocated action by one bit of the code.
+pub fn decode_binary(activation: Activation, k: usize, n_actions: usize) -> Option<usize> {
+    let code = activation.code(k);
+    (code < n_actions).then_some(code)
+}
+
+/// Why an environment's actions cannot be named by a config's action bits.
+///
+/// `k` bits give `2^k` codes, so at most `2^k` actions can be advocated.
+pub fn check_action_bits(action_bits: usize, n_actions: usize) -> Result<(), String> {
+    let codes = 1usize.checked_shl(action_bits as u32).unwrap_or(usize::MAX);
+    if n_actions > codes {
+        Err(format!(
+            "engine.net.action_bits = {action_bits} names at most {codes} actions, but the \
+             environment has {n_actions}: set engine.net.action_bits to at least {} (allowed 1 \
+             to {})",
+            bits_for_actions(n_actions),
+            crate::net::MAX_ACTION_BITS
+        ))
+    } else {
+        Ok(())
     }
 }
 

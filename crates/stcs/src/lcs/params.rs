@@ -380,6 +380,12 @@ impl Params {
             1.0,
             false,
         )?;
+        check_u(
+            "net.action_bits",
+            n.action_bits as u64,
+            1,
+            crate::net::MAX_ACTION_BITS as u64,
+        )?;
         Ok(CheckedParams(self))
     }
 }
@@ -410,5 +416,15 @@ mod tests {
             ..Params::default()
         };
         assert_eq!(p.check().unwrap_err().field, "init.connection_prob");
+        let mut p = Params::default();
+        p.net.action_bits = 9;
+        assert_eq!(
+            p.clone().check().unwrap_err().to_string(),
+            "net.action_bits = 9 is out of range: allowed [1, 8]"
+        );
+        p.net.action_bits = 0;
+        assert_eq!(p.clone().check().unwrap_err().field, "net.action_bits");
+        p.net.action_bits = 8;
+        assert!(p.check().is_ok());
     }
 }

@@ -24,11 +24,13 @@ pub fn act(bits: Option<(bool, bool)>) -> Activation {
             out1: a,
             out2: b,
             dont_match: false,
+            extra: 0,
         },
         None => Activation {
             out1: false,
             out2: false,
             dont_match: true,
+            extra: 0,
         },
     }
 }
@@ -100,5 +102,9 @@ impl Network for Scripted {
 
     fn n_inputs(&self) -> usize {
         2
+    }
+
+    fn action_bits(&self) -> usize {
+        crate::net::ACTION_BITS
     }
 }

@@ -1,7 +1,8 @@
 //! The constructive genome shared by both network kinds.
 //!
 //! A [`Genome`] holds `n_in` input neurons, a variable-length hidden layer
-//! and exactly three output neurons, with the connection sites between
+//! and `action_bits + 1` output neurons (the paper's three by default: two
+//! action bits and "don't match"), with the connection sites between
 //! them: input->hidden, hidden->output and, for spiking genomes only,
 //! hidden->hidden (self-connections included). There are no input->output
 //! sites. A site holds a connection (`Some(weight)`) or is empty (`None`).
@@ -20,8 +21,27 @@ use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
-/// Output neurons of every network: two action bits and "don't match".
+/// Output neurons of the paper's networks: two action bits and "don't
+/// match" (`engine.net.action_bits = 2`, the default).
 pub const OUTPUTS: usize = 3;
+
+/// The paper's number of action output bits.
+pub const ACTION_BITS: usize = OUTPUTS - 1;
+
+/// The most action output bits a network has (`engine.net.action_bits`).
+pub const MAX_ACTION_BITS: usize = 8;
+
+/// The most output neurons a network has: [`MAX_ACTION_BITS`] action bits
+/// and "don't match".
+pub const MAX_OUTPUTS: usize = MAX_ACTION_BITS + 1;
+
+fn default_action_bits() -> usize {
+    ACTION_BITS
+}
+
+fn is_default_action_bits(bits: &usize) -> bool {
+    *bits == ACTION_BITS
+}
 
 /// Which network a genome encodes; it fixes the weight range, whether
 /// hidden->hidden sites exist and whether neurons carry biases.
@@ -112,6 +132,9 @@ pub enum GenomeError {
     /// A spiking genome has an MLP neuron bias, or an MLP hidden neuron is inhibitory.
     #[error("{0}")]
     Kind(&'static str),
+    /// The number of action output bits is outside `1..=MAX_ACTION_BITS`.
+    #[error("action_bits = {0} is out of range: allowed [1, {MAX_ACTION_BITS}]")]
+    ActionBits(usize),
     /// A rate is negative or not finite.
     #[error("rate {name} = {value} must be finite and >= 0")]
     Rate {
@@ -124,8 +147,10 @@ pub enum GenomeError {
 
 /// A network genome: structure, neuron types, weights, biases and rates.
 ///
-/// `n_in` input neurons, a hidden layer of at least one neuron and three
-/// outputs. Connection sites: input->hidden, hidden->output and, for
+/// `n_in` input neurons, a hidden layer of at least one neuron and
+/// `action_bits + 1` outputs: outputs `0..action_bits` are the action bits,
+/// the last one is "don't match" (the paper: two action bits, three
+/// outputs). Connection sites: input->hidden, hidden->output and, for
 /// spiking genomes only, hidden->hidden (self-connections included); no
 /// input->output sites. A site holds `Some(weight)` or is empty (`None`).
 ///
@@ -137,10 +162,17 @@ pub enum GenomeError {
 /// Every `Genome` that exists is valid: the constructors and
 /// deserialisation check the shape, the weight and bias ranges and the rates.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "RawGenome")]
+#[serde(try_from = "GenomeParts")]
 pub struct Genome {
     kind: GenomeKind,
     n_in: usize,
+    /// Absent from the serialised form when it is the paper's 2, so that
+    /// genomes of the paper's networks read and write as before.
+    #[serde(
+        default = "default_action_bits",
+        skip_serializing_if = "is_default_action_bits"
+    )]
+    action_bits: usize,
     neurons: Vec<NeuronKind>,
     input_hidden: Vec<Option<f64>>,
     hidden_hidden: Vec<Option<f64>>,
@@ -150,27 +182,43 @@ pub struct Genome {
     rates: Rates,
 }
 
-/// The unchecked serialised form of a [`Genome`].
-#[derive(Deserialize)]
+/// The parts of a [`Genome`], unchecked: its serialised form, and the
+/// way to build a genome with any number of action bits
+/// ([`Genome::from_parts`]). Layout as in [`Genome`].
+#[derive(Clone, Debug, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawGenome {
-    kind: GenomeKind,
-    n_in: usize,
-    neurons: Vec<NeuronKind>,
-    input_hidden: Vec<Option<f64>>,
-    hidden_hidden: Vec<Option<f64>>,
-    hidden_output: Vec<Option<f64>>,
-    hidden_bias: Vec<f64>,
-    output_bias: Vec<f64>,
-    rates: Rates,
+pub struct GenomeParts {
+    /// The network kind.
+    pub kind: GenomeKind,
+    /// Input neurons.
+    pub n_in: usize,
+    /// Action output bits, 1 to [`MAX_ACTION_BITS`] (absent in a serialised
+    /// genome: 2).
+    #[serde(default = "default_action_bits")]
+    pub action_bits: usize,
+    /// The type of each hidden neuron (all excitatory for an MLP).
+    pub neurons: Vec<NeuronKind>,
+    /// Input->hidden sites.
+    pub input_hidden: Vec<Option<f64>>,
+    /// Hidden->hidden sites (empty for an MLP).
+    pub hidden_hidden: Vec<Option<f64>>,
+    /// Hidden->output sites, `(action_bits + 1) * hidden` of them.
+    pub hidden_output: Vec<Option<f64>>,
+    /// Hidden biases (MLP; empty for spiking).
+    pub hidden_bias: Vec<f64>,
+    /// Output biases (MLP, one per output; empty for spiking).
+    pub output_bias: Vec<f64>,
+    /// The self-adaptive rates.
+    pub rates: Rates,
 }
 
-impl TryFrom<RawGenome> for Genome {
+impl TryFrom<GenomeParts> for Genome {
     type Error = GenomeError;
-    fn try_from(r: RawGenome) -> Result<Self, GenomeError> {
+    fn try_from(r: GenomeParts) -> Result<Self, GenomeError> {
         Genome {
             kind: r.kind,
             n_in: r.n_in,
+            action_bits: r.action_bits,
             neurons: r.neurons,
             input_hidden: r.input_hidden,
             hidden_hidden: r.hidden_hidden,
@@ -211,6 +259,7 @@ impl Genome {
         Genome {
             kind: GenomeKind::Spiking,
             n_in,
+            action_bits: ACTION_BITS,
             neurons,
             input_hidden,
             hidden_hidden,
@@ -236,6 +285,7 @@ impl Genome {
         Genome {
             kind: GenomeKind::Mlp,
             n_in,
+            action_bits: ACTION_BITS,
             neurons: vec![NeuronKind::Excitatory; hidden_bias.len()],
             input_hidden,
             hidden_hidden: Vec::new(),
@@ -247,7 +297,17 @@ impl Genome {
         .checked()
     }
 
+    /// A genome of either kind with any number of action bits, checked as
+    /// the other constructors and deserialisation check it.
+    pub fn from_parts(parts: GenomeParts) -> Result<Self, GenomeError> {
+        Self::try_from(parts)
+    }
+
     fn checked(self) -> Result<Self, GenomeError> {
+        if !(1..=MAX_ACTION_BITS).contains(&self.action_bits) {
+            return Err(GenomeError::ActionBits(self.action_bits));
+        }
+        let outputs = self.outputs();
         let h = self.neurons.len();
         if h == 0 {
             return Err(GenomeError::NoHidden);
@@ -271,7 +331,7 @@ impl Genome {
             if recurrent { h * h } else { 0 },
             self.hidden_hidden.len(),
         )?;
-        len("hidden_output", OUTPUTS * h, self.hidden_output.len())?;
+        len("hidden_output", outputs * h, self.hidden_output.len())?;
         len(
             "hidden_bias",
             if biased { h } else { 0 },
@@ -279,7 +339,7 @@ impl Genome {
         )?;
         len(
             "output_bias",
-            if biased { OUTPUTS } else { 0 },
+            if biased { outputs } else { 0 },
             self.output_bias.len(),
         )?;
         if !recurrent && self.neurons.contains(&NeuronKind::Inhibitory) {
@@ -332,7 +392,8 @@ impl Genome {
         Ok(self)
     }
 
-    /// A new random genome: `init.hidden` hidden neurons (at least one; a
+    /// A new random genome with `action_bits` action outputs (1 to
+    /// [`MAX_ACTION_BITS`]): `init.hidden` hidden neurons (at least one; a
     /// `hidden` of 0 builds one), each site connected with probability
     /// `init.connection_prob`, weights uniform in the kind's range, biases
     /// uniform in `[0, 1]`, rates uniform in `[0, 1]`, spiking neuron types
@@ -341,12 +402,22 @@ impl Genome {
     /// Draw order: neuron types, input->hidden, hidden->hidden and
     /// hidden->output sites (in layout order), hidden biases, output biases,
     /// then `mu, tau, psi, omega`.
+    ///
+    /// # Panics
+    /// If `action_bits` is out of range (`Params::check` bounds
+    /// `engine.net.action_bits`).
     pub(crate) fn random<R: Rng + ?Sized>(
         kind: GenomeKind,
         n_in: usize,
+        action_bits: usize,
         init: &InitSpec,
         rng: &mut R,
     ) -> Self {
+        assert!(
+            (1..=MAX_ACTION_BITS).contains(&action_bits),
+            "action_bits = {action_bits} is out of range: allowed [1, {MAX_ACTION_BITS}]"
+        );
+        let outputs = action_bits + 1;
         let h = init.hidden.max(1);
         let p = init.connection_prob;
         let range = kind.weight_range();
@@ -354,10 +425,10 @@ impl Genome {
         let mut sites = |n: usize| (0..n).map(|_| draw_site(p, range, rng)).collect::<Vec<_>>();
         let input_hidden = sites(n_in * h);
         let hidden_hidden = sites(if kind.recurrent() { h * h } else { 0 });
-        let hidden_output = sites(OUTPUTS * h);
+        let hidden_output = sites(outputs * h);
         let n_bias = if kind.biased() { h } else { 0 };
         let hidden_bias = (0..n_bias).map(|_| rng.gen::<f64>()).collect();
-        let n_bias = if kind.biased() { OUTPUTS } else { 0 };
+        let n_bias = if kind.biased() { outputs } else { 0 };
         let output_bias = (0..n_bias).map(|_| rng.gen::<f64>()).collect();
         let rates = Rates {
             mu: rng.gen(),
@@ -368,6 +439,7 @@ impl Genome {
         Genome {
             kind,
             n_in,
+            action_bits,
             neurons,
             input_hidden,
             hidden_hidden,
@@ -468,7 +540,7 @@ impl Genome {
             }
             self.hidden_hidden = hh;
         }
-        let mut ho = Vec::with_capacity(OUTPUTS * (h + 1));
+        let mut ho = Vec::with_capacity(self.outputs() * (h + 1));
         for row in self.hidden_output.chunks_exact(h) {
             ho.extend_from_slice(row);
             ho.push(draw_site(p, range, rng));
@@ -497,7 +569,7 @@ impl Genome {
                 j != r && k != r
             });
         }
-        for o in (0..OUTPUTS).rev() {
+        for o in (0..self.outputs()).rev() {
             self.hidden_output.remove(o * h + r);
         }
         if self.kind.biased() {
@@ -533,6 +605,16 @@ impl Genome {
         self.n_in
     }
 
+    /// Number of action output bits (the paper: 2).
+    pub fn action_bits(&self) -> usize {
+        self.action_bits
+    }
+
+    /// Number of output neurons: the action bits and "don't match".
+    pub fn outputs(&self) -> usize {
+        self.action_bits + 1
+    }
+
     /// Number of hidden neurons (at least 1).
     pub fn hidden(&self) -> usize {
         self.neurons.len()
@@ -564,7 +646,7 @@ impl Genome {
         &self.hidden_bias
     }
 
-    /// Output neuron biases (MLP: three; empty for spiking).
+    /// Output neuron biases (MLP: one per output; empty for spiking).
     pub fn output_bias(&self) -> &[f64] {
         &self.output_bias
     }
@@ -587,7 +669,7 @@ impl Genome {
             .filter(|&j| {
                 let incoming = self.input_hidden[j * n_in..(j + 1) * n_in].iter().any(on)
                     || (recurrent && (0..h).any(|k| k != j && on(&self.hidden_hidden[j * h + k])));
-                let outgoing = (0..OUTPUTS).any(|o| on(&self.hidden_output[o * h + j]))
+                let outgoing = (0..self.outputs()).any(|o| on(&self.hidden_output[o * h + j]))
                     || (recurrent && (0..h).any(|k| k != j && on(&self.hidden_hidden[k * h + j])));
                 incoming && outgoing
             })
@@ -617,7 +699,7 @@ mod tests {
     fn random_fully_connected_shape() {
         let mut rng = rng_from_seed(1);
         let init = InitSpec::default();
-        let g = Genome::random(GenomeKind::Spiking, 2, &init, &mut rng);
+        let g = Genome::random(GenomeKind::Spiking, 2, 2, &init, &mut rng);
         let s = g.stats();
         assert_eq!((s.hidden, s.connections, s.sites), (1, 6, 6));
         assert_eq!(s.connected_hidden, 1);
@@ -625,7 +707,7 @@ mod tests {
             .input_hidden()
             .iter()
             .all(|w| (0.0..1.0).contains(&w.unwrap())));
-        let m = Genome::random(GenomeKind::Mlp, 2, &init, &mut rng);
+        let m = Genome::random(GenomeKind::Mlp, 2, 2, &init, &mut rng);
         let s = m.stats();
         assert_eq!((s.hidden, s.connections, s.sites), (1, 5, 5));
         assert_eq!((m.hidden_bias().len(), m.output_bias().len()), (1, 3));
@@ -662,6 +744,7 @@ mod tests {
         let mut g = Genome::random(
             GenomeKind::Spiking,
             2,
+            2,
             &InitSpec {
                 hidden: 2,
                 connection_prob: 1.0,
@@ -688,6 +771,7 @@ mod tests {
         let mut g = Genome::random(
             GenomeKind::Mlp,
             3,
+            2,
             &InitSpec::default(),
             &mut rng_from_seed(5),
         );

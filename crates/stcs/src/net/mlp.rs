@@ -1,6 +1,6 @@
 //! The feed-forward sigmoid MLP classifier network (the paper's baseline).
 
-use super::genome::{GenomeError, GenomeKind, OUTPUTS};
+use super::genome::{GenomeError, GenomeKind, MAX_OUTPUTS, OUTPUTS};
 use super::*;
 
 /// A stateless feed-forward MLP classifier (paper, Experiment 2: "MLP TCS").
@@ -22,10 +22,14 @@ pub struct Mlp {
     b_hidden: Vec<f64>,
     /// Effective hidden weights, one row of `h` per output.
     w_out: Vec<f64>,
-    /// Output biases.
-    b_out: [f64; OUTPUTS],
+    /// Output biases, the first `n_out` used.
+    b_out: [f64; MAX_OUTPUTS],
+    /// Output neurons (the action bits and "don't match"; the paper: 3).
+    n_out: usize,
     /// Scratch: hidden activations of the current input.
     act: Vec<f64>,
+    /// Scratch: output activations of the current input, the first `n_out` used.
+    y: [f64; MAX_OUTPUTS],
 }
 
 #[inline(always)]
@@ -61,11 +65,24 @@ impl Mlp {
         .map(Self::build)
     }
 
-    /// The three output activations (in `(0, 1)`) for `input`.
+    /// The three output activations (in `(0, 1)`) for `input` of a network
+    /// with the paper's two action bits.
+    ///
+    /// # Panics
+    /// If `input.len() != self.n_inputs()`, or if the network has another
+    /// number of outputs (see [`all_outputs`](Self::all_outputs)).
+    pub fn outputs(&mut self, input: &[f64]) -> [f64; OUTPUTS] {
+        assert_eq!(self.n_out, OUTPUTS, "outputs() is for three outputs");
+        let y = self.all_outputs(input);
+        [y[0], y[1], y[2]]
+    }
+
+    /// The output activations (in `(0, 1)`) for `input`: the action bits',
+    /// then "don't match".
     ///
     /// # Panics
     /// If `input.len() != self.n_inputs()`.
-    pub fn outputs(&mut self, input: &[f64]) -> [f64; OUTPUTS] {
+    pub fn all_outputs(&mut self, input: &[f64]) -> &[f64] {
         assert_eq!(input.len(), self.n_in, "input length");
         let n_in = self.n_in;
         for ((row, b), a) in self
@@ -77,8 +94,8 @@ impl Mlp {
             *a = sigmoid(b + dot(row, input));
         }
         let h = self.act.len();
-        let mut y = [0.0; OUTPUTS];
-        for ((row, b), y) in self.w_out.chunks_exact(h).zip(&self.b_out).zip(&mut y) {
+        let y = &mut self.y[..self.n_out];
+        for ((row, b), y) in self.w_out.chunks_exact(h).zip(&self.b_out).zip(&mut *y) {
             *y = sigmoid(b + dot(row, &self.act));
         }
         y
@@ -95,8 +112,9 @@ impl Mlp {
         }
         let w_out = genome.hidden_output().iter().map(w).collect();
         let b_hidden = genome.hidden_bias().to_vec();
-        let mut b_out = [0.0; OUTPUTS];
-        b_out.copy_from_slice(genome.output_bias());
+        let n_out = genome.outputs();
+        let mut b_out = [0.0; MAX_OUTPUTS];
+        b_out[..n_out].copy_from_slice(genome.output_bias());
         Mlp {
             genome,
             n_in,
@@ -104,7 +122,9 @@ impl Mlp {
             b_hidden,
             w_out,
             b_out,
+            n_out,
             act: vec![0.0; h],
+            y: [0.0; MAX_OUTPUTS],
         }
     }
 }
@@ -118,12 +138,16 @@ impl Network for Mlp {
     /// # Panics
     /// If `input.len() != self.n_inputs()`.
     fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation {
-        let y = self.outputs(input);
-        Activation {
-            out1: y[0] > params.mlp_high,
-            out2: y[1] > params.mlp_high,
-            dont_match: y[2] > params.mlp_high,
-        }
+        let high = params.mlp_high;
+        let (dont_match, bits) = self
+            .all_outputs(input)
+            .split_last()
+            .expect("a don't-match output");
+        let bits = bits
+            .iter()
+            .enumerate()
+            .fold(0u8, |b, (i, &y)| b | (u8::from(y > high) << i));
+        Activation::from_bits(bits, *dont_match > high)
     }
 
     genome_network_methods!(GenomeKind::Mlp);
@@ -163,7 +187,8 @@ mod tests {
             Activation {
                 out1: false,
                 out2: true,
-                dont_match: true
+                dont_match: true,
+                extra: 0
             }
         );
     }

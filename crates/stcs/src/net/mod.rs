@@ -1,9 +1,12 @@
 //! Classifier networks: the condition *and* the action of a classifier.
 //!
 //! A network has one input neuron per state variable (inputs already scaled
-//! to `[0, 1]`), a variable-length hidden layer and exactly three output
-//! neurons. Outputs 1 and 2 are the action bits an environment decodes;
-//! output 3 is "don't match". Two kinds implement [`Network`]:
+//! to `[0, 1]`), a variable-length hidden layer and `k + 1` output neurons,
+//! `k = NetParams::action_bits` (`engine.net.action_bits`; the paper's 2 by
+//! default): outputs 1 to `k` are the action bits an environment decodes,
+//! the last output is "don't match". More than two action bits is this
+//! project's extension, for tasks with more than four actions
+//! (docs/DEVIATIONS.md). Two kinds implement [`Network`]:
 //! [`Spiking`] (discrete-time leaky integrate-and-fire, with membrane state
 //! that persists between activations) and [`Mlp`] (a stateless sigmoid
 //! feed-forward network, the paper's baseline).
@@ -52,10 +55,10 @@ macro_rules! genome_network_methods {
         fn random<R: Rng + ?Sized>(
             n_in: usize,
             init: &InitSpec,
-            _params: &NetParams,
+            params: &NetParams,
             rng: &mut R,
         ) -> Self {
-            Self::build(Genome::random($kind, n_in, init, rng))
+            Self::build(Genome::random($kind, n_in, params.action_bits, init, rng))
         }
 
         fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
@@ -79,6 +82,10 @@ macro_rules! genome_network_methods {
         fn n_inputs(&self) -> usize {
             self.n_in
         }
+
+        fn action_bits(&self) -> usize {
+            self.genome.action_bits()
+        }
     };
 }
 
@@ -86,7 +93,10 @@ mod genome;
 mod mlp;
 mod spiking;
 
-pub use genome::{Genome, GenomeError, GenomeKind, NeuronKind, OUTPUTS};
+pub use genome::{
+    Genome, GenomeError, GenomeKind, GenomeParts, NeuronKind, ACTION_BITS, MAX_ACTION_BITS,
+    MAX_OUTPUTS, OUTPUTS,
+};
 pub use mlp::Mlp;
 pub use spiking::{SpikeTrace, Spiking};
 
@@ -94,7 +104,12 @@ use rand::Rng;
 use serde::{de::DeserializeOwned, Deserialize, Serialize};
 use std::fmt::Debug;
 
-/// The three output bits of one activation (one agent step).
+/// The output bits of one activation (one agent step): the action bits
+/// and "don't match".
+///
+/// The paper's networks have two action bits, `out1` and `out2`. A network
+/// with `k > 2` action bits (`engine.net.action_bits`) has its outputs 3 to
+/// `k` in `extra`; a network with one action bit has `out2` low.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct Activation {
     /// First action output is high.
@@ -103,9 +118,46 @@ pub struct Activation {
     pub out2: bool,
     /// The "don't match" output is high: the classifier does not match.
     pub dont_match: bool,
+    /// Action outputs 3 to 8 of a network with more than two action bits:
+    /// bit `i` is output `i + 3`. Zero (and absent from the serialised
+    /// form) for the paper's two bits.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub extra: u8,
+}
+
+fn is_zero(x: &u8) -> bool {
+    *x == 0
 }
 
 impl Activation {
+    /// The activation with action bits `bits` (bit `i` is action output
+    /// `i + 1`; at most [`MAX_ACTION_BITS`] of them) and the don't-match bit.
+    pub fn from_bits(bits: u8, dont_match: bool) -> Self {
+        Activation {
+            out1: bits & 1 != 0,
+            out2: bits & 2 != 0,
+            dont_match,
+            extra: bits >> 2,
+        }
+    }
+
+    /// The action bits: bit `i` is action output `i + 1`.
+    pub fn bits(&self) -> u8 {
+        u8::from(self.out1) | (u8::from(self.out2) << 1) | (self.extra << 2)
+    }
+
+    /// Whether action output `i + 1` is high (`i` from 0).
+    pub fn bit(&self, i: usize) -> bool {
+        i < MAX_ACTION_BITS && self.bits() >> i & 1 != 0
+    }
+
+    /// The first `k` action bits read as a binary number, output 1 the most
+    /// significant bit: `2 * out1 + out2` for the paper's `k = 2`, and in
+    /// general `sum_i bit(i) * 2^(k - 1 - i)`, in `0..2^k`.
+    pub fn code(&self, k: usize) -> usize {
+        (0..k.min(MAX_ACTION_BITS)).fold(0, |c, i| 2 * c + usize::from(self.bit(i)))
+    }
+
     /// Whether the classifier matches (its don't-match output is low).
     pub fn matches(&self) -> bool {
         !self.dont_match
@@ -228,6 +280,11 @@ pub struct NetParams {
     pub rate_max: f64,
     /// Probability that each site of a newly added hidden neuron is connected (paper: 0.5).
     pub new_neuron_connection_prob: f64,
+    /// Action output bits of every network, 1 to [`MAX_ACTION_BITS`]
+    /// (paper: 2). Networks have this many action outputs plus "don't
+    /// match"; more than two is this project's extension for environments
+    /// with more than four actions (see `env::decode_binary`).
+    pub action_bits: usize,
     /// Spiking: membrane state persists between activations until
     /// [`Network::reset`] (paper: yes, `true`). `false` resets the network
     /// before every activation, so that its outputs depend on the current
@@ -252,6 +309,7 @@ impl Default for NetParams {
             rate_min: 1e-4,
             rate_max: 1.0,
             new_neuron_connection_prob: 0.5,
+            action_bits: ACTION_BITS,
             persist_state: true,
             input_coding: InputCoding::Neurons,
         }
@@ -277,7 +335,7 @@ pub trait Network: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 
     /// Clear the dynamic state (membrane potentials); a no-op for stateless kinds.
     fn reset(&mut self);
 
-    /// Process one input (one agent step) and return the three output bits.
+    /// Process one input (one agent step) and return the output bits.
     /// `input.len()` must equal the network's input count; values are in `[0, 1]`.
     fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation;
 
@@ -341,6 +399,10 @@ pub trait Network: Clone + Debug + Send + Sync + Serialize + DeserializeOwned + 
 
     /// Number of inputs.
     fn n_inputs(&self) -> usize;
+
+    /// Number of action output bits (`NetParams::action_bits` when it was
+    /// built; the paper: 2).
+    fn action_bits(&self) -> usize;
 }
 
 /// The self-adaptive rates all set to `0.5`, for the unit tests.

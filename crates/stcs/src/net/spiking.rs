@@ -1,6 +1,6 @@
 //! The discrete-time leaky integrate-and-fire (LIF) classifier network.
 
-use super::genome::{GenomeError, GenomeKind, OUTPUTS};
+use super::genome::{GenomeError, GenomeKind, MAX_OUTPUTS, OUTPUTS};
 use super::*;
 
 /// A spiking classifier network (paper section "Spiking Classifiers";
@@ -28,6 +28,8 @@ pub struct Spiking {
     n_in: usize,
     /// Hidden neurons.
     h: usize,
+    /// Output neurons (the action bits and "don't match"; the paper: 3).
+    n_out: usize,
     /// The effective weights and the dynamic state in one block, laid out
     /// by [`Layout`]: \[M\] formation reads every network once per macro
     /// step, and one block is fewer cache lines and pointers to follow
@@ -37,7 +39,8 @@ pub struct Spiking {
 
 /// Largest hidden layer with a kernel of its own (`Spiking::run_fixed`,
 /// and the lane kernels); larger ones take `Spiking::run_general`, which
-/// needs scratch space. Evolved networks grow: in our long runs up to a
+/// needs scratch space. The kernels are for the paper's [`OUTPUTS`]; a
+/// network with another output count always takes `run_general`. Evolved networks grow: in our long runs up to a
 /// few percent had more than 16 hidden neurons.
 const MAX_FIXED: usize = 16;
 
@@ -67,17 +70,20 @@ mod lanes;
 ///   holds the `h` weights from input `i`; `0` for an empty site.
 /// - `w_rec` (`h * h`): hidden->hidden weights, target-major (index
 ///   `j * h + k`, from `k` to `j`), the presynaptic sign applied.
-/// - `w_out` (`OUTPUTS * h`): hidden->output weights, one row of `h` per
-///   output, the presynaptic sign applied.
-/// - the state: `m_in` (`n_in`), `m_hidden` (`h`) and `m_out` (`OUTPUTS`)
+/// - `w_out` (`n_out * h`, `n_out` = [`OUTPUTS`] for the paper's
+///   networks): hidden->output weights, one row of `h` per output, the
+///   presynaptic sign applied.
+/// - the state: `m_in` (`n_in`), `m_hidden` (`h`) and `m_out` (`n_out`)
 ///   membrane potentials, then `s_prev` (`h`), the previous network step's
 ///   hidden spikes as masks stored in the `f64`'s bits (all ones = spiked).
-/// - scratch of the general path (`2 * h`, only if `h > MAX_FIXED`): the
-///   hidden neurons' input currents and this step's hidden spikes.
+/// - scratch of the general path (`2 * h`, only if `h > MAX_FIXED` or
+///   `n_out != OUTPUTS`): the hidden neurons' input currents and this
+///   step's hidden spikes.
 #[derive(Clone, Copy)]
 struct Layout {
     n_in: usize,
     h: usize,
+    n_out: usize,
 }
 
 impl Layout {
@@ -89,7 +95,7 @@ impl Layout {
     }
     /// Start of the state (`m_in`).
     fn state(self) -> usize {
-        self.w_out() + OUTPUTS * self.h
+        self.w_out() + self.n_out * self.h
     }
     fn m_hidden(self) -> usize {
         self.state() + self.n_in
@@ -98,14 +104,19 @@ impl Layout {
         self.m_hidden() + self.h
     }
     fn s_prev(self) -> usize {
-        self.m_out() + OUTPUTS
+        self.m_out() + self.n_out
     }
     /// End of the state.
     fn scratch(self) -> usize {
         self.s_prev() + self.h
     }
+    /// Whether activations take `Spiking::run_general`, whose scratch is
+    /// in the buffer.
+    fn general(self) -> bool {
+        self.h > MAX_FIXED || self.n_out != OUTPUTS
+    }
     fn len(self) -> usize {
-        self.scratch() + if self.h > MAX_FIXED { 2 * self.h } else { 0 }
+        self.scratch() + if self.general() { 2 * self.h } else { 0 }
     }
 }
 
@@ -118,7 +129,7 @@ struct Parts<'a> {
     m_hidden: &'a mut [f64],
     m_out: &'a mut [f64],
     s_prev: &'a mut [f64],
-    /// Empty unless `h > MAX_FIXED`.
+    /// Empty unless [`Layout::general`].
     scratch: &'a mut [f64],
 }
 
@@ -172,7 +183,20 @@ fn activation(counts: [u64; OUTPUTS], params: &NetParams) -> Activation {
         out1: counts[0] >= high,
         out2: counts[1] >= high,
         dont_match: counts[2] >= high,
+        extra: 0,
     }
+}
+
+/// [`activation`] for any number of outputs (`counts`: the action bits,
+/// then "don't match").
+fn activation_general(counts: &[u64], params: &NetParams) -> Activation {
+    let high = params.high_spikes as u64;
+    let (dont_match, bits) = counts.split_last().expect("a don't-match output");
+    let bits = bits
+        .iter()
+        .enumerate()
+        .fold(0u8, |b, (i, &c)| b | (u8::from(c >= high) << i));
+    Activation::from_bits(bits, *dont_match >= high)
 }
 
 genome_backed!(Spiking, GenomeKind::Spiking, "not a spiking genome");
@@ -199,16 +223,14 @@ impl Spiking {
         .map(Self::build)
     }
 
-    /// Membrane potentials of the input, hidden and output neurons.
-    pub fn potentials(&self) -> (&[f64], &[f64], &[f64; OUTPUTS]) {
+    /// Membrane potentials of the input, hidden and output neurons (the
+    /// action bits' outputs, then "don't match").
+    pub fn potentials(&self) -> (&[f64], &[f64], &[f64]) {
         let l = self.layout();
-        let m_out = self.buf[l.m_out()..l.s_prev()]
-            .try_into()
-            .expect("OUTPUTS potentials");
         (
             &self.buf[l.state()..l.m_hidden()],
             &self.buf[l.m_hidden()..l.m_out()],
-            m_out,
+            &self.buf[l.m_out()..l.s_prev()],
         )
     }
 
@@ -216,6 +238,7 @@ impl Spiking {
         Layout {
             n_in: self.n_in,
             h: self.h,
+            n_out: self.n_out,
         }
     }
 
@@ -229,13 +252,17 @@ impl Spiking {
     #[inline(always)]
     fn parts_with(&mut self, h: usize) -> Parts<'_> {
         debug_assert_eq!(h, self.h);
-        let l = Layout { n_in: self.n_in, h };
+        let l = Layout {
+            n_in: self.n_in,
+            h,
+            n_out: self.n_out,
+        };
         let (weights, state) = self.buf.split_at_mut(l.state());
         let (w_in, weights) = weights.split_at(l.w_rec());
         let (w_rec, w_out) = weights.split_at(l.h * l.h);
         let (m_in, state) = state.split_at_mut(l.n_in);
         let (m_hidden, state) = state.split_at_mut(l.h);
-        let (m_out, state) = state.split_at_mut(OUTPUTS);
+        let (m_out, state) = state.split_at_mut(l.n_out);
         let (s_prev, scratch) = state.split_at_mut(l.h);
         Parts {
             w_in,
@@ -254,6 +281,7 @@ impl Spiking {
     /// place through slices of length known at compile time (copying them
     /// into local arrays on every call cost more than it saved), and the
     /// loops over the hidden layer unroll. Returns the output spike counts.
+    /// For the paper's [`OUTPUTS`] only.
     ///
     /// Every current is summed in the same order as in
     /// [`run_general`](Self::run_general) (inputs ascending, then hidden
@@ -265,7 +293,8 @@ impl Spiking {
         lif: Lif,
         steps: usize,
         coding: InputCoding,
-    ) -> [u64; 3] {
+    ) -> [u64; OUTPUTS] {
+        debug_assert_eq!(self.n_out, OUTPUTS);
         let p = self.parts_with(H);
         // Fixed-length views of the weights: the indices below are provably
         // in bounds, and nothing is copied per call.
@@ -327,26 +356,30 @@ impl Spiking {
     }
 
     /// `steps` network steps for any hidden layer size over `MAX_FIXED`
-    /// (any size at all in the tests); see [`run_fixed`](Self::run_fixed).
+    /// and any output count other than [`OUTPUTS`] (any network at all in
+    /// the tests and traces); see [`run_fixed`](Self::run_fixed). Returns
+    /// the spike counts of the `n_out` outputs, in the first `n_out`
+    /// entries.
     fn run_general(
         &mut self,
         input: &[f64],
         lif: Lif,
         steps: usize,
         coding: InputCoding,
-    ) -> [u64; 3] {
+    ) -> [u64; MAX_OUTPUTS] {
         let h = self.h;
-        // Smaller layers have no scratch in their buffer; only the tests
-        // run them here, and they may allocate.
-        let mut scratch = vec![0.0; if h > MAX_FIXED { 0 } else { 2 * h }];
+        let general = self.layout().general();
+        // Other networks have no scratch in their buffer; only the tests
+        // and traces run them here, and they may allocate.
+        let mut scratch = vec![0.0; if general { 0 } else { 2 * h }];
         let p = self.parts();
-        let (current, s_cur) = if h > MAX_FIXED {
+        let (current, s_cur) = if general {
             p.scratch.split_at_mut(h)
         } else {
             scratch.split_at_mut(h)
         };
         current.fill(0.0);
-        let mut counts = [0u64; OUTPUTS];
+        let mut counts = [0u64; MAX_OUTPUTS];
         for _ in 0..steps {
             for ((m, &x), w) in p.m_in.iter_mut().zip(input).zip(p.w_in.chunks_exact(h)) {
                 if coding == InputCoding::Currents {
@@ -382,7 +415,8 @@ impl Spiking {
     fn build(genome: Genome) -> Self {
         let n_in = genome.n_in();
         let h = genome.hidden();
-        let layout = Layout { n_in, h };
+        let n_out = genome.outputs();
+        let layout = Layout { n_in, h, n_out };
         let w = |s: &Option<f64>| s.unwrap_or(0.0);
         let mut buf = Vec::with_capacity(layout.len());
         for i in 0..n_in {
@@ -405,6 +439,7 @@ impl Spiking {
             genome,
             n_in,
             h,
+            n_out,
             buf: buf.into_boxed_slice(),
         }
     }
@@ -438,13 +473,20 @@ impl Network for Spiking {
         let lif = Lif::new(params);
         let steps = params.network_steps;
         let coding = params.input_coding;
+        if self.n_out != OUTPUTS {
+            let counts = self.run_general(input, lif, steps, coding);
+            return activation_general(&counts[..self.n_out], params);
+        }
         let counts = by_hidden_size!(self.h, H => self.run_fixed::<H>(input, lif, steps, coding),
-            _ => self.run_general(input, lif, steps, coding));
+        _ => {
+            let c = self.run_general(input, lif, steps, coding);
+            [c[0], c[1], c[2]]
+        });
         activation(counts, params)
     }
 
-    /// Networks with the same hidden layer size (up to 16 neurons) are
-    /// evaluated four at a time by one kernel whose lanes are the networks
+    /// Networks with the same hidden layer size (up to 16 neurons) and the
+    /// paper's three outputs are evaluated four at a time by one kernel whose lanes are the networks
     /// (`net/spiking/lanes.rs`); the results are those of `activate`.
     fn activate_all<T>(
         items: &mut [T],
@@ -480,7 +522,7 @@ pub struct SpikeTrace {
     pub input_potential: Vec<Vec<f64>>,
     /// The same for the hidden neurons.
     pub hidden_potential: Vec<Vec<f64>>,
-    /// The same for the three output neurons.
+    /// The same for the output neurons (the action bits, then "don't match").
     pub output_potential: Vec<Vec<f64>>,
     /// Whether each input neuron spiked in each network step.
     pub input_spikes: Vec<Vec<bool>>,
@@ -519,7 +561,7 @@ impl Spiking {
             output_spikes: Vec::new(),
             activation: Activation::default(),
         };
-        let mut counts = [0u64; OUTPUTS];
+        let mut counts = [0u64; MAX_OUTPUTS];
         for _ in 0..params.network_steps {
             // The input neurons' spikes this step, from the same update rule.
             let (m_in, _, _) = net.potentials();
@@ -548,9 +590,10 @@ impl Spiking {
                     .map(|m| m.to_bits() != 0)
                     .collect(),
             );
-            t.output_spikes.push(out.iter().map(|&o| o != 0).collect());
+            t.output_spikes
+                .push(out[..net.n_out].iter().map(|&o| o != 0).collect());
         }
-        t.activation = activation(counts, params);
+        t.activation = activation_general(&counts[..net.n_out], params);
         t
     }
 }
@@ -621,7 +664,8 @@ mod tests {
             Activation {
                 out1: true,
                 out2: false,
-                dont_match: true
+                dont_match: true,
+                extra: 0
             }
         );
         // Output 2 with no connection still spikes on the bias `a`, once in
@@ -654,7 +698,8 @@ mod tests {
             Activation {
                 out1: true,
                 out2: false,
-                dont_match: false
+                dont_match: false,
+                extra: 0
             }
         );
         // The counts are exactly 3 and 2: move the threshold around them.
@@ -861,7 +906,7 @@ mod tests {
                             H => fixed.run_fixed::<H>(&x, lif, 5, coding),
                             _ => unreachable!());
                         let b = general.run_general(&x, lif, 5, coding);
-                        assert_eq!(a, b);
+                        assert_eq!(a[..], b[..OUTPUTS]);
                         assert_eq!(fixed.potentials(), general.potentials());
                         assert_eq!(fixed.prev_masks(), general.prev_masks());
                     }
@@ -976,6 +1021,7 @@ mod tests {
                 out1: counts[0] >= p.high_spikes,
                 out2: counts[1] >= p.high_spikes,
                 dont_match: counts[2] >= p.high_spikes,
+                extra: 0,
             }
         }
     }

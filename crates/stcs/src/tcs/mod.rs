@@ -306,6 +306,32 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         }
     }
 
+    /// Whether the networks' output counts fit: the config's action bits
+    /// (`engine.net.action_bits`) name every action of the environment
+    /// ([`check_action_bits`](crate::env::check_action_bits)), and every
+    /// classifier's network (from a checkpoint or a population file) has
+    /// exactly that many action outputs. The error is one line, naming the
+    /// key.
+    pub fn check_outputs(&self) -> Result<(), String> {
+        let bits = self.params.net.action_bits;
+        crate::env::check_action_bits(bits, self.env.n_actions())?;
+        if let Some((i, c)) = self
+            .pop
+            .classifiers()
+            .iter()
+            .enumerate()
+            .find(|(_, c)| c.net.action_bits() != bits)
+        {
+            return Err(format!(
+                "classifier {i} has a network with {} action output bits, but \
+                 engine.net.action_bits = {bits}: the population was evolved with another \
+                 engine.net.action_bits",
+                c.net.action_bits()
+            ));
+        }
+        Ok(())
+    }
+
     /// The population.
     pub fn population(&self) -> &Population<N> {
         &self.pop

@@ -114,7 +114,7 @@ fn activate_some_with<T>(
             n.reset();
         }
         let h = n.h;
-        if h == 0 || h > MAX_HIDDEN {
+        if h == 0 || h > MAX_HIDDEN || n.n_out != OUTPUTS {
             one(&mut items[i], &mut done);
             continue;
         }

@@ -86,19 +86,15 @@ impl<N: Network, E: EnvFromConfig> RunEngine for Tcs<N, E> {
     type State = TcsState<N>;
 
     fn build(config: &Config, seed: u64) -> Result<Self> {
-        Ok(Tcs::new(
-            params(config)?,
-            E::from_config(&config.environment)?,
-            seed,
-        ))
+        let tcs = Tcs::new(params(config)?, E::from_config(&config.environment)?, seed);
+        tcs.check_outputs().map_err(|e| anyhow!("{e}"))?;
+        Ok(tcs)
     }
 
     fn restore(config: &Config, state: TcsState<N>) -> Result<Self> {
-        Ok(Tcs::from_state(
-            params(config)?,
-            E::from_config(&config.environment)?,
-            state,
-        ))
+        let tcs = Tcs::from_state(params(config)?, E::from_config(&config.environment)?, state);
+        tcs.check_outputs().map_err(|e| anyhow!("{e}"))?;
+        Ok(tcs)
     }
 
     fn save(&self) -> TcsState<N> {

@@ -3,8 +3,8 @@
 //! spike trains and membrane traces of one activation on the right.
 //!
 //! The network shows input neurons (blue), excitatory (orange) and
-//! inhibitory (grey) hidden neurons, and output neurons (green; the third
-//! is "don't match"). Connections are red when they excite and blue when
+//! inhibitory (grey) hidden neurons, and output neurons (green; the last
+//! is "don't match", the others the `engine.net.action_bits` action bits). Connections are red when they excite and blue when
 //! they inhibit (the presynaptic neuron's sign), with the line width
 //! proportional to the weight. Each neuron's centre is filled in
 //! proportion to its membrane potential after the last network step, as
@@ -65,11 +65,29 @@ pub fn load_population(dir: &Path, config: &Config, k: u64) -> Result<Population
     }
     let rdir = repeat_dir(dir, k);
     let pop = rdir.join("population.json");
+    let bits = config.engine.net.action_bits;
+    let check = |pop: Population<Spiking>, file: &Path| -> Result<Population<Spiking>> {
+        if let Some((i, c)) = pop
+            .classifiers()
+            .iter()
+            .enumerate()
+            .find(|(_, c)| c.net.action_bits() != bits)
+        {
+            bail!(
+                "{}: classifier {i} has a network with {} action output bits, but the run's \
+                 engine.net.action_bits = {bits}",
+                file.display(),
+                c.net.action_bits()
+            );
+        }
+        Ok(pop)
+    };
     if pop.exists() {
         let text = std::fs::read_to_string(&pop)
             .with_context(|| format!("cannot read {}", pop.display()))?;
-        return serde_json::from_str(&text)
-            .map_err(|e| anyhow!("{} is corrupt ({e})", pop.display()));
+        let p = serde_json::from_str(&text)
+            .map_err(|e| anyhow!("{} is corrupt ({e})", pop.display()))?;
+        return check(p, &pop);
     }
     let ck = rdir.join("checkpoint.json");
     if !ck.exists() {
@@ -79,7 +97,15 @@ pub fn load_population(dir: &Path, config: &Config, k: u64) -> Result<Population
         );
     }
     let (_, state): (u64, TcsState<Spiking>) = load_state(&ck)?;
-    Ok(state.population)
+    check(state.population, &ck)
+}
+
+/// Names of a network's output neurons: `out 1` to `out k`, "don't match".
+fn output_names(g: &stcs::net::Genome) -> Vec<String> {
+    (1..=g.action_bits())
+        .map(|o| format!("out {o}"))
+        .chain(["don't match".to_string()])
+        .collect()
 }
 
 /// Classifier indices ranked by fitness × numerosity, highest first.
@@ -159,7 +185,8 @@ where
     };
     let pos_in = |i: usize| (net_w / 8, column(n_in, i));
     let pos_h = |j: usize| (net_w / 2, column(nh, j));
-    let pos_out = |o: usize| (net_w * 7 / 8, column(3, o));
+    let out_names = output_names(g);
+    let pos_out = |o: usize| (net_w * 7 / 8, column(out_names.len(), o));
     let last = p.trace.hidden_spikes.len().saturating_sub(1);
     let width = |w: f64| (1.0 + 4.0 * w.abs().min(1.0)).round() as u32;
     let conn = |a: (i32, i32), b: (i32, i32), w: f64, sign: f64| {
@@ -203,7 +230,7 @@ where
             }
         }
     }
-    for o in 0..3 {
+    for o in 0..out_names.len() {
         for j in 0..nh {
             if let Some(wt) = g.hidden_output()[o * nh + j] {
                 let sign = g.neurons()[j].sign();
@@ -248,7 +275,7 @@ where
             format!("h{j}"),
         ));
     }
-    for (o, name) in ["out 1", "out 2", "don't match"].iter().enumerate() {
+    for (o, name) in out_names.iter().enumerate() {
         all.push(neuron(
             pos_out(o),
             OUTPUT,
@@ -322,19 +349,14 @@ where
                 p.trace.hidden_spikes.iter().map(|s| s[j]).collect(),
             )
         }))
-        .chain(
-            ["out 1", "out 2", "don't match"]
-                .iter()
-                .enumerate()
-                .map(|(o, n)| {
-                    (
-                        n.to_string(),
-                        OUTPUT,
-                        p.trace.output_potential.iter().map(|s| s[o]).collect(),
-                        p.trace.output_spikes.iter().map(|s| s[o]).collect(),
-                    )
-                }),
-        )
+        .chain(out_names.iter().enumerate().map(|(o, n)| {
+            (
+                n.to_string(),
+                OUTPUT,
+                p.trace.output_potential.iter().map(|s| s[o]).collect(),
+                p.trace.output_spikes.iter().map(|s| s[o]).collect(),
+            )
+        }))
         .collect();
     let strips = area.split_evenly((rows.len(), 1));
     let steps = p.trace.hidden_spikes.len();

@@ -106,6 +106,7 @@ impl<N: Network + Sync, E: Environment> DynEngine for Holder<N, E> {
     }
 
     fn check(&self) -> Result<()> {
+        self.tcs().check_outputs().map_err(|e| anyhow!("{e}"))?;
         let d = self.state_dim();
         for (i, c) in self.tcs().population().classifiers().iter().enumerate() {
             if c.net.n_inputs() != d || c.weights.len() != d + 1 {
@@ -241,7 +242,12 @@ struct Extra {
 /// - `bounds`: `[(lo, hi), ...]` scaling bounds, required where the
 ///   observation space is unbounded; `n_actions`: for an object without
 ///   `action_space`; `decode`: four actions (or `None`) for the action-bit
-///   pairs 00, 01, 10, 11; `names`: names of the observed variables.
+///   pairs 00, 01, 10, 11 (with `k != 2` action bits, `2^k` entries, one per
+///   code); `names`: names of the observed variables.
+///
+/// Actions: more than four, with `engine.net.action_bits` left at 2, give
+/// the networks `ceil(log2 n)` action bits, decoded as a binary number
+/// (codes `>= n` advocate nothing); the engine's `config` records them.
 ///
 /// A Python environment maps onto the trial loop so: `reset(seed=s)` at
 /// every trial start with `s` from the engine's generator (runs replay);
@@ -291,6 +297,7 @@ impl PyEngine {
 }
 
 fn env_options(
+    config: &Config,
     bounds: Option<Vec<(f64, f64)>>,
     n_actions: Option<usize>,
     decode: Option<Vec<Option<usize>>>,
@@ -301,6 +308,7 @@ fn env_options(
         n_actions,
         decode,
         names,
+        action_bits: config.engine.net.action_bits,
     }
 }
 
@@ -341,7 +349,11 @@ impl PyEngine {
                 (inner, None)
             }
             Some(env) => {
-                let env = PyEnv::new(env, env_options(bounds, n_actions, decode, names))?;
+                let opts = env_options(&config.config, bounds, n_actions, decode, names);
+                let env = PyEnv::new(env, opts)?;
+                // More than four actions take more action bits (the config
+                // records them, so a saved engine loads with them).
+                config.config.engine.net.action_bits = env.action_bits();
                 let slot = env.error_slot();
                 let inner =
                     python_engine(&config.config, env, engine_seed, None).map_err(to_py_err)?;
@@ -601,7 +613,18 @@ impl PyEngine {
                 (inner, None)
             }
             (Some(env), _) => {
-                let env = PyEnv::new(env, env_options(bounds, n_actions, decode, names))?;
+                let opts = env_options(&config.config, bounds, n_actions, decode, names);
+                let env = PyEnv::new(env, opts)?;
+                if env.action_bits() != config.config.engine.net.action_bits {
+                    return Err(PyValueError::new_err(format!(
+                        "{}: the environment's {} actions need {} action bits, but the saved \
+                         engine.net.action_bits = {}",
+                        path.display(),
+                        stcs::env::Environment::n_actions(&env),
+                        env.action_bits(),
+                        config.config.engine.net.action_bits
+                    )));
+                }
                 let slot = env.error_slot();
                 let inner = python_engine(
                     &config.config,

@@ -8,8 +8,13 @@
 //!   user (one finite pair per dimension, `lo < hi`). Values outside the
 //!   bounds are clamped, as for the built-in tasks;
 //! - actions: `Discrete(n, start)` gives actions `0..n`, passed to `step`
-//!   as `start + a`; at most four, decoded from the two action bits by a
-//!   table ([`default_decode`], or the user's `decode=`);
+//!   as `start + a`. With the paper's two action bits (the default
+//!   `engine.net.action_bits = 2`) and up to four actions they are decoded
+//!   by a table ([`default_decode`], or the user's `decode=`). More than
+//!   four actions with `engine.net.action_bits` left at 2 take
+//!   [`bits_for_actions`]`(n)` bits (the engine's config records them);
+//!   any other bit count decodes by [`stcs::env::decode_binary`] (or `decode=`, one
+//!   entry per code). Too few bits for `n` actions is an error;
 //! - `reset(seed=s)` with `s` drawn from the engine's generator at every
 //!   trial start, so a run replays from its seed and continues identically
 //!   after save / load; `step(a)` returns `(obs, reward, terminated,
@@ -28,16 +33,16 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use rand::Rng;
-use stcs::env::{Environment, Outcome};
-use stcs::net::Activation;
+use stcs::env::{bits_for_actions, check_action_bits, Environment, Outcome};
+use stcs::net::{Activation, ACTION_BITS, MAX_ACTION_BITS};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// Where a Python environment's exception waits to be raised.
 pub type ErrorSlot = Arc<Mutex<Option<PyErr>>>;
 
-/// The most actions the two action bits decode.
-pub const MAX_ACTIONS: usize = 4;
+/// The most actions: `2^MAX_ACTION_BITS`.
+pub const MAX_ACTIONS: usize = 1 << MAX_ACTION_BITS;
 
 /// The default decoding of the two action bits, indexed by `2 * out1 +
 /// out2`, for `n` actions:
@@ -80,7 +85,11 @@ struct Shared {
     action_start: i64,
     bounds: Vec<(f64, f64)>,
     names: Vec<&'static str>,
-    decode: [Option<usize>; 4],
+    /// Action output bits of the networks.
+    action_bits: usize,
+    /// Decoding table, indexed by the action bits' code
+    /// ([`Activation::code`]), `2^action_bits` entries.
+    decode: Vec<Option<usize>>,
     error: ErrorSlot,
 }
 
@@ -110,10 +119,13 @@ pub struct PyEnvOptions {
     pub bounds: Option<Vec<(f64, f64)>>,
     /// Number of actions (for an object without `action_space`).
     pub n_actions: Option<usize>,
-    /// Decoding table, indexed by `2 * out1 + out2`.
+    /// Decoding table, indexed by the action bits' code (`2 * out1 + out2`
+    /// for two bits).
     pub decode: Option<Vec<Option<usize>>>,
     /// Names of the observed variables.
     pub names: Option<Vec<String>>,
+    /// The config's `engine.net.action_bits` (0 stands for the default, 2).
+    pub action_bits: usize,
 }
 
 fn floats(v: &Bound<'_, PyAny>, what: &str) -> PyResult<Vec<f64>> {
@@ -161,20 +173,33 @@ impl PyEnv {
                 ))
             }
         };
-        if n_actions == 0 {
-            return Err(PyValueError::new_err(
-                "n_actions = 0 is out of range: allowed 1 to 4",
-            ));
+        if !(1..=MAX_ACTIONS).contains(&n_actions) {
+            return Err(PyValueError::new_err(format!(
+                "n_actions = {n_actions} is out of range: allowed 1 to {MAX_ACTIONS}"
+            )));
         }
+        let configured = if opts.action_bits == 0 {
+            ACTION_BITS
+        } else {
+            opts.action_bits
+        };
+        // The paper's two bits name four actions; more take as many bits as
+        // they need, unless the config asks for a number of its own.
+        let action_bits = if configured == ACTION_BITS && n_actions > 4 {
+            bits_for_actions(n_actions)
+        } else {
+            configured
+        };
+        check_action_bits(action_bits, n_actions).map_err(PyValueError::new_err)?;
         let decode = match opts.decode {
-            Some(table) => check_decode(&table, n_actions)?,
-            None => default_decode(n_actions).ok_or_else(|| {
-                PyValueError::new_err(format!(
-                    "the action space has {n_actions} actions: allowed 1 to {MAX_ACTIONS} (a \
-                     classifier's network has two action output bits; decoding more output \
-                     neurons is not built, see docs/PYTHON.md)"
-                ))
-            })?,
+            Some(table) => check_decode(&table, n_actions, action_bits)?,
+            None => match default_decode(n_actions) {
+                Some(table) if action_bits == ACTION_BITS => table.to_vec(),
+                // `decode_binary` as a table: code `c` is action `c`.
+                _ => (0..1usize << action_bits)
+                    .map(|code| (code < n_actions).then_some(code))
+                    .collect(),
+            },
         };
         // Observations.
         let space_bounds = match env.getattr("observation_space") {
@@ -236,11 +261,19 @@ impl PyEnv {
                 action_start,
                 bounds: bounds.clone(),
                 names,
+                action_bits,
                 decode,
                 error: Arc::new(Mutex::new(None)),
             }),
             last: bounds.iter().map(|b| b.0).collect(),
         })
+    }
+
+    /// Action output bits the networks need: the config's, or for more
+    /// than four actions with the config at the default 2,
+    /// [`bits_for_actions`]`(n_actions)`.
+    pub fn action_bits(&self) -> usize {
+        self.shared.action_bits
     }
 
     /// The slot where a Python exception from the environment is kept.
@@ -337,12 +370,21 @@ impl PyEnv {
     }
 }
 
-fn check_decode(table: &[Option<usize>], n: usize) -> PyResult<[Option<usize>; 4]> {
-    if table.len() != 4 {
-        return Err(PyValueError::new_err(format!(
-            "decode has {} entries, expected 4 (for the bit pairs 00, 01, 10, 11)",
-            table.len()
-        )));
+fn check_decode(table: &[Option<usize>], n: usize, bits: usize) -> PyResult<Vec<Option<usize>>> {
+    let codes = 1usize << bits;
+    if table.len() != codes {
+        return Err(PyValueError::new_err(if bits == ACTION_BITS {
+            format!(
+                "decode has {} entries, expected 4 (for the bit pairs 00, 01, 10, 11)",
+                table.len()
+            )
+        } else {
+            format!(
+                "decode has {} entries, expected {codes} (one per code of the \
+                 {bits} action bits, output 1 the most significant bit)",
+                table.len()
+            )
+        }));
     }
     if let Some(a) = table.iter().flatten().find(|&&a| a >= n) {
         return Err(PyValueError::new_err(format!(
@@ -352,10 +394,10 @@ fn check_decode(table: &[Option<usize>], n: usize) -> PyResult<[Option<usize>; 4
     }
     if let Some(a) = (0..n).find(|a| !table.contains(&Some(*a))) {
         return Err(PyValueError::new_err(format!(
-            "decode never gives action {a}: every action needs a bit pair"
+            "decode never gives action {a}: every action needs a code of the action bits"
         )));
     }
-    Ok([table[0], table[1], table[2], table[3]])
+    Ok(table.to_vec())
 }
 
 fn check_bounds(b: &[(f64, f64)]) -> PyResult<()> {
@@ -451,7 +493,7 @@ impl Environment for PyEnv {
     }
 
     fn decode(&self, a: Activation) -> Option<usize> {
-        self.shared.decode[2 * usize::from(a.out1) + usize::from(a.out2)]
+        self.shared.decode[a.code(self.shared.action_bits)]
     }
 
     fn true_state(&self) -> Vec<f64> {

@@ -183,6 +183,12 @@ impl PyEnv {
         } else {
             opts.action_bits
         };
+        if configured > MAX_ACTION_BITS {
+            return Err(PyValueError::new_err(format!(
+                "key `engine.net.action_bits`: net.action_bits = {configured} is out of range: \
+                 allowed [1, {MAX_ACTION_BITS}]"
+            )));
+        }
         // The paper's two bits name four actions; more take as many bits as
         // they need, unless the config asks for a number of its own.
         let action_bits = if configured == ACTION_BITS && n_actions > 4 {

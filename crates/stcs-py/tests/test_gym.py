@@ -87,8 +87,20 @@ def test_unsupported_spaces_raise():
         def step(self, a):
             return np.zeros(2), 0.0, True, False, {}
 
-    with pytest.raises(ValueError, match="6 actions: allowed 1 to 4"):
-        stcs.Engine(cfg(), Wide())
+    # more than four actions: three action bits, chosen from the space
+    e = stcs.Engine(cfg(), Wide())
+    assert e.n_actions == 6
+    assert e.config.to_dict()["engine"]["net"]["action_bits"] == 3
+    e.trial("explore")
+    # too few bits for the actions, set explicitly
+    with pytest.raises(ValueError, match=r"engine.net.action_bits = 1 names at most 2 actions, but the environment has 3: set engine.net.action_bits to at least 2"):
+        stcs.Engine(cfg(**{"engine.net.action_bits": 1}), gym.make("MountainCar-v0"))
+    with pytest.raises(ValueError, match="n_actions = 300 is out of range: allowed 1 to 256"):
+        stcs.Engine(cfg(), Wide(), n_actions=300)
+    with pytest.raises(ValueError, match=r"decode has 4 entries, expected 8 \(one per code of the 3 action bits"):
+        stcs.Engine(cfg(), Wide(), decode=[0, 1, 2, 3])
+    with pytest.raises(ValueError, match=r"net.action_bits = 9 is out of range: allowed \[1, 8\]"):
+        stcs.Engine(cfg(**{"engine.net.action_bits": 9}), Wide())
     with pytest.raises(ValueError, match="decode entry 7"):
         stcs.Engine(cfg(), gym.make("MountainCar-v0"), decode=[0, 1, 2, 7])
     with pytest.raises(ValueError, match="never gives action 2"):

@@ -3,10 +3,11 @@
 //! spike trains and membrane traces of one activation on the right.
 //!
 //! The network shows input neurons (blue), excitatory (orange) and
-//! inhibitory (grey) hidden neurons, and output neurons (green; the last
-//! is "don't match", the others the `engine.net.action_bits` action bits). Connections are red when they excite and blue when
-//! they inhibit (the presynaptic neuron's sign), with the line width
-//! proportional to the weight. Each neuron's centre is filled in
+//! inhibitory (grey) hidden neurons, and output neurons (green: the
+//! `engine.net.action_bits` action bits, then "don't match").
+//! Connections are red when they excite and blue when they inhibit (the
+//! presynaptic neuron's sign), with the line width proportional to the
+//! weight. Each neuron's centre is filled in
 //! proportion to its membrane potential after the last network step, as
 //! a share of the threshold, and carries its spike count for the
 //! activation.

@@ -1,6 +1,7 @@
 //! Integration tests: the built `stcs` binary in temporary directories.
 
 mod cli {
+    pub mod actions;
     pub mod bad_input;
     pub mod common;
     pub mod config;

@@ -185,8 +185,8 @@ impl PyEnv {
         };
         if configured > MAX_ACTION_BITS {
             return Err(PyValueError::new_err(format!(
-                "key `engine.net.action_bits`: net.action_bits = {configured} is out of range: \
-                 allowed [1, {MAX_ACTION_BITS}]"
+                "key `engine.net.action_bits` = {configured} is out of range: allowed [1, \
+                 {MAX_ACTION_BITS}]"
             )));
         }
         // The paper's two bits name four actions; more take as many bits as

@@ -99,7 +99,7 @@ def test_unsupported_spaces_raise():
         stcs.Engine(cfg(), Wide(), n_actions=300)
     with pytest.raises(ValueError, match=r"decode has 4 entries, expected 8 \(one per code of the 3 action bits"):
         stcs.Engine(cfg(), Wide(), decode=[0, 1, 2, 3])
-    with pytest.raises(ValueError, match=r"net.action_bits = 9 is out of range: allowed \[1, 8\]"):
+    with pytest.raises(ValueError, match=r"engine.net.action_bits` = 9 is out of range: allowed \[1, 8\]"):
         stcs.Engine(cfg(**{"engine.net.action_bits": 9}), Wide())
     with pytest.raises(ValueError, match="decode entry 7"):
         stcs.Engine(cfg(), gym.make("MountainCar-v0"), decode=[0, 1, 2, 7])

@@ -24,7 +24,7 @@ struct Corridor {
 #[rustfmt::skip] // one line per method, to show the whole environment at once
 impl Environment for Corridor {
     fn state_dim(&self) -> usize { 1 }
-    fn n_actions(&self) -> usize { 2 } // 0 = right, 1 = left (at most 4: two action bits)
+    fn n_actions(&self) -> usize { 2 } // 0 = right, 1 = left (two action bits name up to 4)
     fn bounds(&self) -> &[(f64, f64)] { &[(0.0, 1.0)] }
     fn state_names(&self) -> &[&'static str] { &["x"] }
     fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R, obs: &mut [f64]) {

@@ -39,9 +39,10 @@ pub struct Spiking {
 
 /// Largest hidden layer with a kernel of its own (`Spiking::run_fixed`,
 /// and the lane kernels); larger ones take `Spiking::run_general`, which
-/// needs scratch space. The kernels are for the paper's [`OUTPUTS`]; a
-/// network with another output count always takes `run_general`. Evolved networks grow: in our long runs up to a
-/// few percent had more than 16 hidden neurons.
+/// needs scratch space. Evolved networks grow: in our long runs up to a
+/// few percent had more than 16 hidden neurons. The kernels are for the
+/// paper's [`OUTPUTS`]; a network with another output count always takes
+/// `run_general`.
 const MAX_FIXED: usize = 16;
 
 /// `match` on a hidden layer size: `$body` with the constant `$H` set to
@@ -486,8 +487,9 @@ impl Network for Spiking {
     }
 
     /// Networks with the same hidden layer size (up to 16 neurons) and the
-    /// paper's three outputs are evaluated four at a time by one kernel whose lanes are the networks
-    /// (`net/spiking/lanes.rs`); the results are those of `activate`.
+    /// paper's three outputs are evaluated four at a time by one kernel
+    /// whose lanes are the networks (`net/spiking/lanes.rs`); the results
+    /// are those of `activate`.
     fn activate_all<T>(
         items: &mut [T],
         input: &[f64],

@@ -245,18 +245,27 @@ impl Spiking {
 
     /// The buffer split into its parts.
     fn parts(&mut self) -> Parts<'_> {
-        self.parts_with(self.h)
+        self.split(self.h, self.n_out)
     }
 
-    /// [`parts`](Self::parts) for a network with `h` hidden neurons: a
-    /// constant `h` makes the offsets constants.
+    /// [`parts`](Self::parts) for a network with `h` hidden neurons and the
+    /// paper's [`OUTPUTS`] (the fixed-size kernels): a constant `h` makes
+    /// the offsets constants.
     #[inline(always)]
     fn parts_with(&mut self, h: usize) -> Parts<'_> {
-        debug_assert_eq!(h, self.h);
+        debug_assert_eq!(self.n_out, OUTPUTS);
+        self.split(h, OUTPUTS)
+    }
+
+    /// The buffer split for `h` hidden neurons and `n_out` outputs, which
+    /// must be the network's own.
+    #[inline(always)]
+    fn split(&mut self, h: usize, n_out: usize) -> Parts<'_> {
+        debug_assert_eq!((h, n_out), (self.h, self.n_out));
         let l = Layout {
             n_in: self.n_in,
             h,
-            n_out: self.n_out,
+            n_out,
         };
         let (weights, state) = self.buf.split_at_mut(l.state());
         let (w_in, weights) = weights.split_at(l.w_rec());

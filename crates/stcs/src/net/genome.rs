@@ -740,6 +740,46 @@ mod tests {
     }
 
     #[test]
+    fn removing_and_adding_with_four_action_bits() {
+        // Five outputs, three hidden neurons, distinct weights; remove the
+        // middle neuron: every output row loses its middle site.
+        let w = |x: f64| Some(x / 100.0);
+        let parts = GenomeParts {
+            kind: GenomeKind::Mlp,
+            n_in: 1,
+            action_bits: 4,
+            neurons: vec![NeuronKind::Excitatory; 3],
+            input_hidden: vec![w(0.0), w(1.0), w(2.0)],
+            hidden_hidden: vec![],
+            hidden_output: (20..35).map(|x| w(x as f64)).collect(),
+            hidden_bias: vec![0.1, 0.2, 0.3],
+            output_bias: vec![0.5; 5],
+            rates: rates(),
+        };
+        let mut g = Genome::from_parts(parts).unwrap();
+        assert_eq!((g.action_bits(), g.outputs()), (4, 5));
+        let seed = (0..)
+            .find(|&s| rng_from_seed(s).gen_range(0..3) == 1)
+            .unwrap();
+        g.remove_neuron(&mut rng_from_seed(seed));
+        let want: Vec<_> = (0..5)
+            .flat_map(|o| [w((20 + 3 * o) as f64), w((22 + 3 * o) as f64)])
+            .collect();
+        assert_eq!(g.hidden_output(), &want[..]);
+        assert_eq!(g.hidden_bias(), &[0.1, 0.3]);
+        let old = g.clone();
+        g.add_neuron(&NetParams::default(), &mut rng_from_seed(4));
+        for o in 0..5 {
+            assert_eq!(
+                g.hidden_output()[o * 3..o * 3 + 2],
+                old.hidden_output()[o * 2..o * 2 + 2]
+            );
+        }
+        assert_eq!(g.stats().sites, 3 + 5 * 3);
+        assert_eq!(g.output_bias().len(), 5);
+    }
+
+    #[test]
     fn adding_keeps_the_old_sites() {
         let mut g = Genome::random(
             GenomeKind::Spiking,

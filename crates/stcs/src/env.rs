@@ -180,8 +180,8 @@ pub fn bits_for_actions(n_actions: usize) -> usize {
 /// extension for more than four actions (docs/DEVIATIONS.md): with `k =
 /// bits_for_actions(n)` every action has exactly one code and fewer than
 /// half of the codes are unused, so a random network advocates each action
-/// equally often, and a mutation of one output's connections moves the
-/// advocated action by one bit of the code.
+/// equally often, and a change of one action output flips one bit of the
+/// code.
 pub fn decode_binary(activation: Activation, k: usize, n_actions: usize) -> Option<usize> {
     let code = activation.code(k);
     (code < n_actions).then_some(code)

@@ -175,8 +175,10 @@ pub fn bits_for_actions(n_actions: usize) -> usize {
 /// action (`None`: such a classifier is in no action's niche in that
 /// state).
 ///
-/// For `k = 2` and four actions this is the paper's decoding of the grid
-/// world (`00` -> 0, `01` -> 1, `10` -> 2, `11` -> 3). It is this project's
+/// For `k = 2` and four actions this is the Python adapter's default
+/// (`00` -> 0, `01` -> 1, `10` -> 2, `11` -> 3; the grid world reads the
+/// same two bits with its actions numbered the other way round, `11` ->
+/// north = 0). It is this project's
 /// extension for more than four actions (docs/DEVIATIONS.md): with `k =
 /// bits_for_actions(n)` every action has exactly one code and fewer than
 /// half of the codes are unused, so a random network advocates each action

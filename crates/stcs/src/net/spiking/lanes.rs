@@ -14,8 +14,7 @@
 //! as the scalar `Lif::step`; so each network's outputs and new state are
 //! bit for bit those of [`Network::activate`]. The networks left in a queue
 //! that never filled, those with more than [`MAX_HIDDEN`] hidden neurons,
-//! tasks with more than [`MAX_INPUTS`] inputs, input currents
-//! (`InputCoding::Currents`), and a threshold or reset
+//! tasks with more than [`MAX_INPUTS`] inputs, and a threshold or reset
 //! value of `-0.0` take `activate` itself. Without persistent state
 //! (`NetParams::persist_state`) every network is reset before it is
 //! queued, as `activate` resets it.
@@ -97,7 +96,6 @@ fn activate_some_with<T>(
     let one = |item: &mut T, done: &mut _| single(item, input, params, &net, done);
     let negative_zero = |x: f64| x.to_bits() == (-0.0f64).to_bits();
     if input.len() > MAX_INPUTS
-        || params.input_coding == InputCoding::Currents
         || negative_zero(params.lif_threshold)
         || negative_zero(params.lif_c)
     {
@@ -107,6 +105,7 @@ fn activate_some_with<T>(
     let lif = Lif::new(params);
     let zero_c = lif.c.to_bits() == 0;
     let steps = params.network_steps;
+    let currents = params.input_coding == InputCoding::Currents;
     let mut queues = [[0usize; LANES]; MAX_HIDDEN];
     let mut lens = [0usize; MAX_HIDDEN];
     for i in which {
@@ -136,9 +135,9 @@ fn activate_some_with<T>(
         };
         let nets = batch.each_mut().map(|item| net(item));
         let counts = if zero_c {
-            run_h::<true>(isa, h, nets, input, lif, steps)
+            run_h::<true>(isa, h, nets, input, lif, steps, currents)
         } else {
-            run_h::<false>(isa, h, nets, input, lif, steps)
+            run_h::<false>(isa, h, nets, input, lif, steps, currents)
         };
         for (item, c) in batch.into_iter().zip(counts) {
             done(item, activation(c, params));
@@ -160,9 +159,10 @@ fn run_h<const Z: bool>(
     input: &[f64],
     lif: Lif,
     steps: usize,
+    currents: bool,
 ) -> [[u64; OUTPUTS]; LANES] {
     by_hidden_size!(h, H => match isa {
-        Isa::Portable => run_portable::<H, Z>(nets, input, lif, steps),
+        Isa::Portable => run_portable::<H, Z>(nets, input, lif, steps, currents),
         #[cfg(target_arch = "x86_64")]
         // SAFETY: `Isa::Avx2` is only chosen where the CPU has AVX2
         // (`Isa::detect`, or a test that checked the same).
@@ -170,9 +170,9 @@ fn run_h<const Z: bool>(
         Isa::Avx2 => unsafe {
             // Both tasks of the paper have two inputs: a kernel of its own.
             if input.len() == 2 {
-                avx2::run::<H, 2, 2>(nets, input, lif, steps)
+                avx2::run::<H, 2, 2>(nets, input, lif, steps, currents)
             } else {
-                avx2::run::<H, 0, MAX_INPUTS>(nets, input, lif, steps)
+                avx2::run::<H, 0, MAX_INPUTS>(nets, input, lif, steps, currents)
             }
         },
     }, _ => unreachable!("{h} hidden"))
@@ -185,8 +185,9 @@ fn run_portable<const H: usize, const Z: bool>(
     input: &[f64],
     lif: Lif,
     steps: usize,
+    currents: bool,
 ) -> [[u64; OUTPUTS]; LANES] {
-    run::<H, Z>(nets, input, lif, steps)
+    run::<H, Z>(nets, input, lif, steps, currents)
 }
 
 /// [`run`] written out in AVX2 instructions, one 256-bit register per
@@ -357,9 +358,14 @@ mod avx2 {
     /// spike counts so far and scratch for the hidden currents.
     struct Step<'a, const H: usize, const CAP: usize> {
         l: LifLanes,
+        /// Inputs through input neurons: their count (0 with input
+        /// currents, where `hidden_drive` takes their place).
         n_in: usize,
         /// Each input plus `a`.
         drive: &'a [__m256d; CAP],
+        /// With input currents: each hidden neuron's weighted input sum,
+        /// the same at every step.
+        hidden_drive: Option<&'a [__m256d; H]>,
         w_in: &'a [[__m256d; H]; CAP],
         w_rec: &'a [[__m256d; H]; H],
         w_out: &'a [[__m256d; H]; OUTPUTS],
@@ -381,7 +387,9 @@ mod avx2 {
             let l = self.l;
             let current = &mut self.current;
             // This step's input currents of the hidden neurons.
-            if self.n_in == 0 {
+            if let Some(d) = self.hidden_drive {
+                *current = *d;
+            } else if self.n_in == 0 {
                 *current = [l.zero; H];
             } else {
                 let s = l.step(&mut self.m_in[0], self.drive[0]);
@@ -431,6 +439,7 @@ mod avx2 {
         input: &[f64],
         lif: Lif,
         steps: usize,
+        currents: bool,
     ) -> [[u64; OUTPUTS]; LANES] {
         let n_in = if NI > 0 { NI } else { input.len() };
         debug_assert!(n_in == input.len() && n_in <= CAP && CAP <= MAX_INPUTS);
@@ -506,10 +515,24 @@ mod avx2 {
         for (d, &x) in drive.iter_mut().zip(input) {
             *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
         }
+        // Input currents: `0.0 + w x` summed over the inputs in order, as
+        // `Spiking::run_fixed` sums them. The weights made `+0.0` from
+        // `-0.0` change only the sign of a zero product, which a sum that
+        // starts at `+0.0` never shows.
+        let mut hidden_drive = [zero; H];
+        if currents {
+            for (i, w) in w_in[..n_in].iter().enumerate() {
+                let x = _mm256_set1_pd(input[i]);
+                for (d, w) in hidden_drive.iter_mut().zip(w) {
+                    *d = _mm256_add_pd(*d, _mm256_mul_pd(*w, x));
+                }
+            }
+        }
         let mut net = Step {
             l,
-            n_in,
+            n_in: if currents { 0 } else { n_in },
             drive: &drive,
+            hidden_drive: currents.then_some(&hidden_drive),
             w_in: &w_in,
             w_rec: &w_rec,
             w_out: &w_out,
@@ -612,6 +635,7 @@ fn run<const H: usize, const ZERO_C: bool>(
     input: &[f64],
     lif: Lif,
     steps: usize,
+    currents: bool,
 ) -> [[u64; OUTPUTS]; LANES] {
     let n_in = input.len();
     // Lane-major copies of the weights and the state.
@@ -647,13 +671,27 @@ fn run<const H: usize, const ZERO_C: bool>(
             m_out[o][l] = p.m_out[o];
         }
     }
+    // With input currents the hidden drive is the same at every step,
+    // summed as in `Spiking::run_fixed`.
+    let mut drive = [[0.0; LANES]; H];
+    if currents {
+        for (&x, w) in input.iter().zip(&w_in) {
+            for j in 0..H {
+                for l in 0..LANES {
+                    drive[j][l] += w[j][l] * x;
+                }
+            }
+        }
+    }
     let mut counts = [[0u64; LANES]; OUTPUTS];
     for _ in 0..steps {
-        let mut current = [[0.0; LANES]; H];
-        for ((m, &x), w) in m_in.iter_mut().zip(input).zip(&w_in) {
-            let s = lif.step_lanes::<ZERO_C>(m, &[x; LANES]);
-            for j in 0..H {
-                add_gated(&mut current[j], &w[j], &s);
+        let mut current = drive;
+        if !currents {
+            for ((m, &x), w) in m_in.iter_mut().zip(input).zip(&w_in) {
+                let s = lif.step_lanes::<ZERO_C>(m, &[x; LANES]);
+                for j in 0..H {
+                    add_gated(&mut current[j], &w[j], &s);
+                }
             }
         }
         let mut spikes = [[0u64; LANES]; H];
@@ -717,13 +755,18 @@ mod tests {
     #[test]
     fn batches_match_one_at_a_time() {
         let mut rng = rng_from_seed(0x1a7e5);
-        for n_in in [0, 1, 2, 3, 6, 8, 9] {
+        let codings = [InputCoding::Neurons, InputCoding::Currents];
+        for (n_in, input_coding) in [0, 1, 2, 3, 6, 8, 9]
+            .into_iter()
+            .flat_map(|n| codings.map(|c| (n, c)))
+        {
             for (round, steps) in [5, 5, 1, 7, 5].into_iter().enumerate() {
                 let p = NetParams {
                     network_steps: steps,
                     high_spikes: 1 + round % steps.min(4),
                     lif_threshold: [1.0, 0.0, 0.7, -0.2, 1.0][round],
                     lif_c: [0.0, 0.0, 0.3, 0.0, -0.1][round],
+                    input_coding,
                     ..NetParams::default()
                 };
                 let mut nets: Vec<Spiking> = (0..61)
@@ -756,7 +799,11 @@ mod tests {
                     );
                     for (k, (n, a)) in nets.iter().zip(&mut alone).enumerate() {
                         let want = a.activate(&x, &p);
-                        assert_eq!(got[k], Some(want), "net {k}, n_in {n_in}, round {round}");
+                        assert_eq!(
+                            got[k],
+                            Some(want),
+                            "net {k}, n_in {n_in}, {input_coding:?}, round {round}"
+                        );
                         assert_eq!(state_bits(n), state_bits(a), "net {k} state");
                     }
                 }
@@ -771,11 +818,13 @@ mod tests {
     fn instruction_sets_agree() {
         let isas = [Isa::Portable, Isa::detect()];
         let mut rng = rng_from_seed(0x15a);
-        for n_in in [1, 2, 6] {
+        let codings = [InputCoding::Neurons, InputCoding::Currents];
+        for (n_in, input_coding) in [1, 2, 6].into_iter().flat_map(|n| codings.map(|c| (n, c))) {
             for (steps, c) in [(5, 0.0), (5, 0.25), (3, 0.0)] {
                 let p = NetParams {
                     network_steps: steps,
                     lif_c: c,
+                    input_coding,
                     ..NetParams::default()
                 };
                 let nets: Vec<Spiking> = (0..80)
@@ -809,7 +858,7 @@ mod tests {
                     }
                     assert_eq!(
                         outputs[0], outputs[1],
-                        "n_in {n_in}, steps {steps}, call {call}"
+                        "n_in {n_in}, {input_coding:?}, steps {steps}, call {call}"
                     );
                     for (a, b) in copies[0].iter().zip(&copies[1]) {
                         assert_eq!(state_bits(a), state_bits(b), "n_in {n_in}, call {call}");

@@ -37,6 +37,23 @@ fn sigmoid(z: f64) -> f64 {
     1.0 / (1.0 + (-z).exp())
 }
 
+/// `sigmoid(z) > 0.5` (the paper's threshold), computing the exponential
+/// only for `|z| < 1e-6`. Exact: for `z >= 1e-6`, `exp(-z)` (within 1 ulp)
+/// is below `1 - 9.9e-7`, so `1 + e^-z` rounds below `2 - 9.8e-7` and its
+/// reciprocal above `0.5`; symmetrically for `z <= -1e-6`; and a NaN takes
+/// the exact test.
+#[inline(always)]
+fn sigmoid_above_half(z: f64) -> bool {
+    const SURE: f64 = 1e-6;
+    if z >= SURE {
+        true
+    } else if z <= -SURE {
+        false
+    } else {
+        sigmoid(z) > 0.5
+    }
+}
+
 #[inline(always)]
 fn dot(w: &[f64], x: &[f64]) -> f64 {
     w.iter().zip(x).fold(0.0, |acc, (w, x)| acc + w * x)
@@ -83,6 +100,16 @@ impl Mlp {
     /// # Panics
     /// If `input.len() != self.n_inputs()`.
     pub fn all_outputs(&mut self, input: &[f64]) -> &[f64] {
+        let y = self.output_sums(input);
+        for y in y.iter_mut() {
+            *y = sigmoid(*y);
+        }
+        y
+    }
+
+    /// The output neurons' summed inputs `z_o` (before the sigmoid) for
+    /// `input`, the hidden activations left in `act`.
+    fn output_sums(&mut self, input: &[f64]) -> &mut [f64] {
         assert_eq!(input.len(), self.n_in, "input length");
         let n_in = self.n_in;
         for ((row, b), a) in self
@@ -96,7 +123,7 @@ impl Mlp {
         let h = self.act.len();
         let y = &mut self.y[..self.n_out];
         for ((row, b), y) in self.w_out.chunks_exact(h).zip(&self.b_out).zip(&mut *y) {
-            *y = sigmoid(b + dot(row, &self.act));
+            *y = b + dot(row, &self.act);
         }
         y
     }
@@ -139,15 +166,22 @@ impl Network for Mlp {
     /// If `input.len() != self.n_inputs()`.
     fn activate(&mut self, input: &[f64], params: &NetParams) -> Activation {
         let high = params.mlp_high;
+        let above = |z: f64| {
+            if high == 0.5 {
+                sigmoid_above_half(z)
+            } else {
+                sigmoid(z) > high
+            }
+        };
         let (dont_match, bits) = self
-            .all_outputs(input)
+            .output_sums(input)
             .split_last()
             .expect("a don't-match output");
         let bits = bits
             .iter()
             .enumerate()
-            .fold(0u8, |b, (i, &y)| b | (u8::from(y > high) << i));
-        Activation::from_bits(bits, *dont_match > high)
+            .fold(0u8, |b, (i, &z)| b | (u8::from(above(z)) << i));
+        Activation::from_bits(bits, above(*dont_match))
     }
 
     genome_network_methods!(GenomeKind::Mlp);
@@ -157,6 +191,34 @@ impl Network for Mlp {
 mod tests {
     use super::*;
     use crate::rng::rng_from_seed;
+
+    /// The shortcut gives the sigmoid's own answer everywhere: near the cut
+    /// at 1e-6 on both sides, at zeros, infinities and NaN, and on a
+    /// spread of random sums.
+    #[test]
+    fn sigmoid_above_half_is_the_sigmoid_test() {
+        let mut rng = rng_from_seed(0x51);
+        let mut zs = vec![
+            0.0,
+            -0.0,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+            f64::MIN_POSITIVE,
+        ];
+        for k in -200..=200 {
+            let d = f64::from(k) * 1e-9;
+            zs.extend([1e-6 + d, -1e-6 + d, d, 1e-300 * f64::from(k)]);
+        }
+        for e in -30..0 {
+            zs.extend([10f64.powi(e), -(10f64.powi(e))]);
+        }
+        zs.extend((0..20000).map(|_| rng.gen_range(-40.0..40.0)));
+        zs.extend((0..20000).map(|_| rng.gen_range(-1e-5..1e-5)));
+        for z in zs {
+            assert_eq!(sigmoid_above_half(z), sigmoid(z) > 0.5, "z = {z:e}");
+        }
+    }
 
     #[test]
     fn hand_computed_outputs() {

@@ -573,6 +573,12 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         }
     }
     let (engine, progress) = (repeat.engine(), repeat.progress());
+    // Again here: a kill between the last checkpoint and its metrics write
+    // leaves a finished checkpoint with the last row missing from the file.
+    write_atomic(
+        &dir.join("metrics.csv"),
+        metrics_csv(&progress.rows).as_bytes(),
+    )?;
     let pop = serde_json::to_string_pretty(&engine.population()?)
         .context("cannot serialize the population")?;
     write_atomic(&dir.join("population.json"), pop.as_bytes())?;

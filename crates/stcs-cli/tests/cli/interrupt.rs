@@ -180,6 +180,27 @@ fn sigkill_at_random_moments_then_resume_is_bit_identical() {
     assert_eq!(summary["repeats_finished"], 2);
 }
 
+/// A kill after the last checkpoint but before the files that follow it
+/// (metrics.csv's last row, population.json, result.json): resuming writes
+/// them all, equal to an uninterrupted run.
+#[test]
+fn a_kill_after_the_last_checkpoint_resumes_to_every_file() {
+    let t = tempfile::tempdir().unwrap();
+    run(t.path(), "full", &[]);
+    run(t.path(), "part", &[]);
+    for k in 0..2 {
+        let r = t.path().join(format!("part/repeat-{k}"));
+        std::fs::remove_file(r.join("result.json")).unwrap();
+        std::fs::remove_file(r.join("population.json")).unwrap();
+        let csv = read(&r.join("metrics.csv"));
+        let mut lines: Vec<&str> = csv.lines().collect();
+        lines.pop();
+        std::fs::write(r.join("metrics.csv"), lines.join("\n") + "\n").unwrap();
+    }
+    ok(t.path(), &["resume", "part", "--quiet"]);
+    same_outputs(&t.path().join("full"), &t.path().join("part"), &[0, 1]);
+}
+
 /// An edit of config.toml after the checkpoints were written is refused
 /// with one line naming the changed keys; `--accept-config-change`
 /// continues; a reformatted but equal config.toml is no edit; a checkpoint

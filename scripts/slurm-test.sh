@@ -75,13 +75,25 @@ scontrol requeue "${array}_0"
 say "task 1 at trial $(last_trial 1): USR1 to its batch script (the time-limit warning)"
 scancel --signal=USR1 --batch "${array}_1"
 
-# Slurm holds a requeued job for a while (BeginTime): release each at once,
-# until its batch script has started again (its log says restart 1).
+# Slurm holds a requeued job for a while (BeginTime): release each early,
+# until its batch script has started again (its log says restart 1). Not
+# within the second of its requeue: slurmd refuses a start whose credential
+# dates from the second the requeue revoked ("Job credential revoked"), and
+# the task then ends instead of restarting. So release a task only once it
+# has been seen pending for 2 s.
+release_when_pending() {
+  local job=$1 mark=$work/pending-$2 now
+  [ "$(field "$job" JobState)" = PENDING ] || return 0
+  now=$(date +%s)
+  [ -f "$mark" ] || echo "$now" >"$mark"
+  if [ "$now" -ge $(($(cat "$mark") + 2)) ]; then
+    scontrol update jobid="$job" StartTime=now 2>/dev/null || true
+  fi
+}
 for k in 0 1; do
   wait_until 180 "task $k to restart" '
     grep -q "restart 1," "$run/slurm/logs/stcs-smoke-${array}_$k.out" 2>/dev/null || {
-      [ "$(field "${array}_$k" JobState)" = PENDING ] \
-        && scontrol update jobid="${array}_$k" StartTime=now 2>/dev/null
+      release_when_pending "${array}_$k" "$k"
       false
     }'
   say "task $k restarted"

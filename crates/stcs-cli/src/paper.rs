@@ -84,7 +84,7 @@ pub fn experiment_config(preset: &str, overrides: &Overrides, scale: f64) -> Res
 }
 
 /// `--trials-scale`'s range check: `0 < scale <= 1`.
-pub fn check_scale(scale: f64) -> Result<()> {
+fn check_scale(scale: f64) -> Result<()> {
     if !(scale > 0.0 && scale <= 1.0) {
         bail!("--trials-scale {scale} is out of range: must be in (0, 1]");
     }

@@ -511,7 +511,10 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
     let start_trial = repeat.progress().trial;
     let elapsed = || elapsed0 + start.elapsed().as_secs_f64();
     // The engine's phase times start from zero in each sitting.
-    let phases = |r: &Repeat<E>| phases0 + r.engine().phase_times();
+    let stamp = |r: &Repeat<E>, elapsed_s| Stamp {
+        elapsed_s,
+        phases: phases0 + r.engine().phase_times(),
+    };
     let bar = bar_for(bars, k, config.trials, start_trial);
     let mut last_log = Instant::now();
     while !repeat.is_done() {
@@ -519,10 +522,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
             .stop_after
             .is_some_and(|s| repeat.progress().trial >= s);
         if INTERRUPTED.load(Ordering::Relaxed) || stop_here {
-            let at = Stamp {
-                elapsed_s: elapsed(),
-                phases: phases(&repeat),
-            };
+            let at = stamp(&repeat, elapsed());
             save_checkpoint(&ckpt_path, k, seed, at, &config_text, &repeat)?;
             write_atomic(
                 &dir.join("metrics.csv"),
@@ -537,10 +537,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
         let trial = repeat.progress().trial;
         bar.set_position(trial);
         if config.snapshots.contains(&trial) {
-            let at = Stamp {
-                elapsed_s: elapsed(),
-                phases: phases(&repeat),
-            };
+            let at = stamp(&repeat, elapsed());
             save_checkpoint(
                 &snapshot_path(&plan.dir, k, trial),
                 k,
@@ -551,10 +548,7 @@ fn run_repeat<E: RunEngine>(plan: &Plan, k: u64, bars: Option<&MultiProgress>) -
             )?;
         }
         if let Some(row) = row {
-            let at = Stamp {
-                elapsed_s: row.elapsed_s,
-                phases: phases(&repeat),
-            };
+            let at = stamp(&repeat, row.elapsed_s);
             save_checkpoint(&ckpt_path, k, seed, at, &config_text, &repeat)?;
             write_atomic(
                 &dir.join("metrics.csv"),

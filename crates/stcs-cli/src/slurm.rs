@@ -86,8 +86,8 @@ pub fn write(a: &SlurmArgs) -> Result<Written> {
     // Every config is valid before anything is written.
     let mut runs = Vec::new();
     if paper {
+        let scale = a.trials_scale.unwrap_or(1.0);
         for p in crate::paper::EXPERIMENTS {
-            let scale = a.trials_scale.unwrap_or(1.0);
             let config = crate::paper::experiment_config(p, &overrides, scale)?;
             runs.push((p.to_string(), config));
         }

@@ -64,13 +64,4 @@ pub fn read(p: &Path) -> String {
 }
 
 /// The presets `stcs paper` runs.
-pub const PAPER_PRESETS: [&str; 8] = [
-    "grid-0.005",
-    "grid-0.005-mlp",
-    "grid-0.05",
-    "grid-0.05-mlp",
-    "robot",
-    "robot-mlp",
-    "mountain-car",
-    "mountain-car-mlp",
-];
+pub use stcs_cli::paper::EXPERIMENTS as PAPER_PRESETS;

@@ -358,13 +358,12 @@ mod avx2 {
     /// spike counts so far and scratch for the hidden currents.
     struct Step<'a, const H: usize, const CAP: usize> {
         l: LifLanes,
-        /// Inputs through input neurons: their count (0 with input
-        /// currents, where `hidden_drive` takes their place).
+        /// The number of inputs.
         n_in: usize,
         /// Each input plus `a`.
         drive: &'a [__m256d; CAP],
         /// With input currents: each hidden neuron's weighted input sum,
-        /// the same at every step.
+        /// the same at every step, in place of the input neurons.
         hidden_drive: Option<&'a [__m256d; H]>,
         w_in: &'a [[__m256d; H]; CAP],
         w_rec: &'a [[__m256d; H]; H],
@@ -396,11 +395,11 @@ mod avx2 {
                 for j in 0..H {
                     current[j] = _mm256_and_pd(self.w_in[0][j], s);
                 }
-            }
-            for i in 1..self.n_in {
-                let s = l.step(&mut self.m_in[i], self.drive[i]);
-                for j in 0..H {
-                    current[j] = _mm256_add_pd(current[j], _mm256_and_pd(self.w_in[i][j], s));
+                for i in 1..self.n_in {
+                    let s = l.step(&mut self.m_in[i], self.drive[i]);
+                    for j in 0..H {
+                        current[j] = _mm256_add_pd(current[j], _mm256_and_pd(self.w_in[i][j], s));
+                    }
                 }
             }
             for j in 0..H {
@@ -530,7 +529,7 @@ mod avx2 {
         }
         let mut net = Step {
             l,
-            n_in: if currents { 0 } else { n_in },
+            n_in,
             drive: &drive,
             hidden_drive: currents.then_some(&hidden_drive),
             w_in: &w_in,

@@ -41,6 +41,9 @@ pub enum GaClock {
     MacroSteps,
     /// `now` counts agent steps.
     AgentSteps,
+    /// `now` counts learning (explore) trials: a niche runs the GA at most
+    /// once every `theta_ga` trials, whatever the length of its trials.
+    Trials,
 }
 
 /// Which set the GA trigger `now - mean(ts) > theta_ga` averages over, and

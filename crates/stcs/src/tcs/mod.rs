@@ -174,7 +174,7 @@ pub struct TcsState<N> {
     pub population: Population<N>,
     /// The generator's state.
     pub rng: StcsRng,
-    /// The GA clock (action-set formations or agent steps in learning trials).
+    /// The GA clock (action-set formations, agent steps or trials, counted in learning trials).
     pub time: f64,
 }
 
@@ -394,6 +394,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     ) -> Result<TrialReport, TcsError> {
         for c in self.pop.classifiers_mut() {
             c.net.reset();
+        }
+        if learn && self.params.ga_clock == GaClock::Trials {
+            self.time += 1.0;
         }
         let t0 = Instant::now();
         match mode {

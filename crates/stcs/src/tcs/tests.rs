@@ -582,3 +582,27 @@ fn population_invariants_over_random_runs() {
         }
     }
 }
+
+/// Each GA clock counts what it names: one exploit trial (learning on) of
+/// two macro steps (t_drop 2, goal after 3 agent steps) and 3 agent steps.
+#[test]
+fn each_ga_clock_counts_its_unit() {
+    let clock = |ga_clock| {
+        let p = Params {
+            t_drop: 2,
+            learn_in_exploit: true,
+            ga_clock,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t = engine_with(&[(&[A0], 100.0, 0.5)], 3, p);
+        let r = t.trial(TrialMode::Exploit, false).unwrap();
+        assert_eq!((r.macro_steps, r.agent_steps), (2, 3));
+        t.trial(TrialMode::Exploit, false).unwrap();
+        t.state().time
+    };
+    assert_eq!(clock(GaClock::MacroSteps), 4.0);
+    assert_eq!(clock(GaClock::AgentSteps), 6.0);
+    assert_eq!(clock(GaClock::Trials), 2.0);
+}

@@ -24,6 +24,12 @@ pub struct Classifier<N> {
     pub ts: f64,
     /// Estimate of the size (summed numerosity) of the action sets it joins.
     pub set_size: f64,
+    /// GA generations from the covered ancestor: 0 for a covered
+    /// classifier, its parent's plus 1 for an offspring. Only recorded (in
+    /// `population.json` and checkpoints); nothing reads it. Network size
+    /// drifts with it, since every generation may add or remove a neuron.
+    #[serde(default)]
+    pub generation: u32,
     /// The action it advocated at its last evaluation (`None`: did not match).
     #[serde(skip)]
     pub(crate) act: Option<usize>,
@@ -41,6 +47,7 @@ impl<N: Network> Classifier<N> {
             experience: 0,
             ts,
             set_size,
+            generation: 0,
             act: None,
         }
     }

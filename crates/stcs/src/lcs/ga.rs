@@ -54,6 +54,7 @@ pub fn offspring<N: Network, R: Rng + ?Sized>(
     child.numerosity = 1;
     child.experience = 0;
     child.ts = now;
+    child.generation = parent.generation.saturating_add(1);
     child.fitness = params.fitness_reduction * parent.fitness / f64::from(parent.numerosity);
     child.net.mutate(&params.net, rng);
     child.net.reset();
@@ -129,8 +130,10 @@ mod tests {
         let mut parent = cl(3.0, 4, 0.8);
         parent.weights = vec![1.0, 2.0, 3.0];
         parent.experience = 99;
+        parent.generation = 6;
         let mut rng = crate::rng::rng_from_seed(1);
         let c = offspring(&parent, &p, 77.0, &mut rng);
+        assert_eq!(c.generation, 7);
         assert_eq!(c.weights, parent.weights);
         assert_eq!(c.error, parent.error);
         assert!((c.fitness - 0.1 * 0.8 / 4.0).abs() < 1e-15);

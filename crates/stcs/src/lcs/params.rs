@@ -383,6 +383,16 @@ impl Params {
             1.0,
             false,
         )?;
+        if n.max_hidden != 0 && n.max_hidden < self.init.hidden {
+            return Err(ParamError {
+                field: "net.max_hidden".into(),
+                value: n.max_hidden.to_string(),
+                allowed: format!(
+                    "0 (no limit) or at least init.hidden = {}",
+                    self.init.hidden
+                ),
+            });
+        }
         check_u(
             "net.action_bits",
             n.action_bits as u64,
@@ -428,6 +438,14 @@ mod tests {
         p.net.action_bits = 0;
         assert_eq!(p.clone().check().unwrap_err().field, "net.action_bits");
         p.net.action_bits = 8;
+        assert!(p.clone().check().is_ok());
+        p.init.hidden = 6;
+        p.net.max_hidden = 3;
+        assert_eq!(
+            p.clone().check().unwrap_err().to_string(),
+            "net.max_hidden = 3 is out of range: allowed 0 (no limit) or at least init.hidden = 6"
+        );
+        p.net.max_hidden = 6;
         assert!(p.check().is_ok());
     }
 }

@@ -466,7 +466,8 @@ impl Genome {
     ///    `w += U(-d, d)`, `d = params.weight_perturbation`, clamped to the
     ///    kind's range; MLP biases likewise, clamped to `[0, 1]`;
     /// 3. with probability `psi`, once: with probability `omega` append a
-    ///    hidden neuron, else remove a uniformly random one (never the last);
+    ///    hidden neuron (unless the network has `params.max_hidden`, when
+    ///    that is not 0), else remove a uniformly random one (never the last);
     /// 4. every site with probability `tau` toggled; a new connection gets a
     ///    uniform weight in range.
     pub(crate) fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
@@ -474,7 +475,9 @@ impl Genome {
         self.perturb_weights(params, rng);
         if rng.gen::<f64>() < self.rates.psi {
             if rng.gen::<f64>() < self.rates.omega {
-                self.add_neuron(params, rng);
+                if params.max_hidden == 0 || self.neurons.len() < params.max_hidden {
+                    self.add_neuron(params, rng);
+                }
             } else {
                 self.remove_neuron(rng);
             }
@@ -711,6 +714,30 @@ mod tests {
         let s = m.stats();
         assert_eq!((s.hidden, s.connections, s.sites), (1, 5, 5));
         assert_eq!((m.hidden_bias().len(), m.output_bias().len()), (1, 3));
+    }
+
+    #[test]
+    fn max_hidden_stops_additions_only() {
+        // Rates clamped to 1: every mutation has a neuron event, and every
+        // event adds. Without a limit the network grows by one a mutation.
+        let mut params = NetParams {
+            rate_min: 1.0,
+            ..NetParams::default()
+        };
+        let mut rng = rng_from_seed(3);
+        let init = InitSpec::default();
+        let mut g = Genome::random(GenomeKind::Spiking, 2, 2, &init, &mut rng);
+        for _ in 0..4 {
+            g.mutate(&params, &mut rng);
+        }
+        assert_eq!(g.neurons().len(), 5);
+        params.max_hidden = 3;
+        let mut g = Genome::random(GenomeKind::Spiking, 2, 2, &init, &mut rng);
+        for _ in 0..6 {
+            g.mutate(&params, &mut rng);
+            assert!(g.neurons().len() <= 3);
+        }
+        assert_eq!(g.neurons().len(), 3);
     }
 
     #[test]

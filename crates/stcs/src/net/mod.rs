@@ -280,6 +280,11 @@ pub struct NetParams {
     pub rate_max: f64,
     /// Probability that each site of a newly added hidden neuron is connected (paper: 0.5).
     pub new_neuron_connection_prob: f64,
+    /// Most hidden neurons a mutation may grow a network to; an addition
+    /// beyond it does nothing. `0` (default, the paper) sets no limit. An
+    /// ablation: it holds networks to the paper's reported sizes to show
+    /// what network size costs or buys in learning.
+    pub max_hidden: usize,
     /// Action output bits of every network, 1 to [`MAX_ACTION_BITS`]
     /// (paper: 2). Networks have this many action outputs plus "don't
     /// match"; more than two is this project's extension for environments
@@ -309,6 +314,7 @@ impl Default for NetParams {
             rate_min: 1e-4,
             rate_max: 1.0,
             new_neuron_connection_prob: 0.5,
+            max_hidden: 0,
             action_bits: ACTION_BITS,
             persist_state: true,
             input_coding: InputCoding::Neurons,

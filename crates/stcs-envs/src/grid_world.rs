@@ -7,6 +7,8 @@
 //! with reward 1000 when the *true* position satisfies `x + y > 1.9`. The
 //! learner sees `x_obs = clamp(x * (1 + U(-noise, noise)), 0, 1)` (likewise
 //! `y`), drawn afresh every step; the noise never touches the true position.
+//! With `noise_kind = "additive"` it sees `clamp(x + U(-noise, noise), 0, 1)`
+//! instead, so that a wall or corner is not observed without noise.
 //!
 //! # Exact arithmetic
 //! Each coordinate is stored as an *origin* plus an integer count of steps,
@@ -42,6 +44,19 @@ pub const EXACT_TOL: f64 = 1e-12;
 const TASK: &str = "grid_world";
 const NAMES: [&str; 2] = ["x", "y"];
 
+/// How the observation noise applies (`environment.noise_kind`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseKind {
+    /// `x (1 + U(-noise, noise))`: "+/- [0%-5%] of the true position"
+    /// (default). A coordinate of 0, on the west or south wall, is observed
+    /// exactly.
+    #[default]
+    Multiplicative,
+    /// `x + U(-noise, noise)`, clamped to `[0, 1]`.
+    Additive,
+}
+
 /// Parameters of the continuous grid world. The defaults are the paper's
 /// coarse task (step 0.05); the fine task sets `step = 0.005`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -54,6 +69,10 @@ pub struct GridWorldConfig {
     /// coordinate is the true one times `1 + U(-noise, noise)`. Default 0.05
     /// (the paper's "+/- [0%-5%]"). Allowed `[0, 0.5]`.
     pub noise: f64,
+    /// How the noise applies: `multiplicative` (default, the paper's "of the
+    /// true position") or `additive` (`x + U(-noise, noise)`, noise in units
+    /// of the arena's width).
+    pub noise_kind: NoiseKind,
     /// The goal is `x + y > goal` on the true position. Default 1.9 (the
     /// paper). Allowed `[1, 2)`.
     pub goal: f64,
@@ -70,6 +89,7 @@ impl Default for GridWorldConfig {
         Self {
             step: 0.05,
             noise: 0.05,
+            noise_kind: NoiseKind::Multiplicative,
             goal: 1.9,
             reward: 1000.0,
             static_start: [0.25, 0.25],
@@ -349,7 +369,12 @@ impl GridWorld {
         let n = self.config.noise;
         for (o, p) in obs.iter_mut().zip(self.position()) {
             let u: f64 = rng.gen();
-            *o = (p * (1.0 + n * (2.0 * u - 1.0))).clamp(0.0, 1.0);
+            let e = n * (2.0 * u - 1.0);
+            *o = match self.config.noise_kind {
+                NoiseKind::Multiplicative => p * (1.0 + e),
+                NoiseKind::Additive => p + e,
+            }
+            .clamp(0.0, 1.0);
         }
     }
 }
@@ -602,6 +627,32 @@ mod tests {
         assert_eq!(obs.to_vec(), w.true_state());
         w.step(EAST, &mut rng, &mut obs);
         assert_eq!(obs.to_vec(), w.true_state());
+    }
+
+    #[test]
+    fn additive_noise_is_seen_at_the_wall() {
+        let noisy = |noise_kind| {
+            let mut w = world(GridWorldConfig {
+                noise_kind,
+                static_start: [0.0, 0.0],
+                ..Default::default()
+            });
+            let mut rng = rng_from_seed(5);
+            let mut obs = [0.0; 2];
+            let mut seen = Vec::new();
+            assert!(w.reset_static(&mut rng, &mut obs));
+            for _ in 0..20 {
+                // West into the corner's wall: the true position stays (0, 0).
+                w.step(WEST, &mut rng, &mut obs);
+                assert_eq!(w.position(), [0.0, 0.0]);
+                seen.extend_from_slice(&obs);
+            }
+            seen
+        };
+        assert!(noisy(NoiseKind::Multiplicative).iter().all(|&o| o == 0.0));
+        let add = noisy(NoiseKind::Additive);
+        assert!(add.iter().all(|&o| (0.0..=0.05).contains(&o)));
+        assert!(add.iter().filter(|&&o| o > 0.0).count() > 10);
     }
 
     #[test]

@@ -114,32 +114,14 @@ def test_unsupported_spaces_raise():
     stcs.Engine(cfg(), Wide(), decode=[0, 1, 2, 3, 4, 5, 5, None])
 
 
-class Lock(gym.Env):
-    """Six actions: only action `target` (the observation) ends the trial."""
-
-    observation_space = gym.spaces.Box(0.0, 6.0, shape=(1,), dtype=np.float64)
-    action_space = gym.spaces.Discrete(6)
-
-    def reset(self, seed=None, options=None):
-        super().reset(seed=seed)
-        self.target = int(self.np_random.integers(6))
-        return np.array([self.target + 0.5]), {}
-
-    def step(self, a):
-        if a == self.target:
-            return np.array([self.target + 0.5]), 100.0, True, False, {}
-        self.target = int(self.np_random.integers(6))
-        return np.array([self.target + 0.5]), 0.0, False, False, {}
-
-
-def test_save_load_with_six_actions(tmp_path):
+def test_save_load_with_six_actions(tmp_path, six_action_lock):
     """The action bits chosen for six actions are saved with the engine's
     config; a loaded engine continues bit for bit."""
     c = cfg(**{"engine.t_drop": 1, "engine.max_macro_steps": 30})
-    a = stcs.Engine(c, Lock(), seed=4)
+    a = stcs.Engine(c, six_action_lock(), seed=4)
     a.run(10)
     a.save(tmp_path / "lock.json")
-    b = stcs.Engine.load(tmp_path / "lock.json", env=Lock())
+    b = stcs.Engine.load(tmp_path / "lock.json", env=six_action_lock())
     assert b.config.to_dict()["engine"]["net"]["action_bits"] == 3
     assert a.population() == b.population()
     assert a.trial("explore", path=True) == b.trial("explore", path=True)

@@ -62,41 +62,24 @@ def test_mountain_car_v0_learns():
     assert np.mean(reached) >= 0.1, np.mean(reached)
 
 
-def test_six_actions_learn():
+def test_six_actions_learn(six_action_lock):
     """A gymnasium.Env with Discrete(6): the engine gives the networks three
     action bits, decoded as a binary number (codes 6 and 7 advocate
     nothing), and learns which action opens the lock at each of six dial
     positions; a uniform random policy needs 6 steps on average."""
-    from gymnasium.spaces import Box, Discrete
-
-    class Dial(gym.Env):
-        observation_space = Box(0.0, 6.0, shape=(1,), dtype=np.float64)
-        action_space = Discrete(6)
-
-        def reset(self, seed=None, options=None):
-            super().reset(seed=seed)
-            self.target = int(self.np_random.integers(6))
-            return np.array([self.target + 0.5]), {}
-
-        def step(self, a):
-            if a == self.target:
-                return np.array([self.target + 0.5]), 100.0, True, False, {}
-            self.target = int(self.np_random.integers(6))
-            return np.array([self.target + 0.5]), 0.0, False, False, {}
-
     cfg = stcs.config(
         "mountain-car",
         {"representation": "mlp", "engine.population": 400, "engine.eps0": 1.0,
          "engine.t_drop": 1, "engine.max_macro_steps": 30},
     )
-    e = stcs.Engine(cfg, Dial(), seed=1)
+    e = stcs.Engine(cfg, six_action_lock(), seed=1)
     assert e.config.to_dict()["engine"]["net"]["action_bits"] == 3
     steps = []
     for _ in range(1500):
         e.trial("explore")
         steps.append(e.trial("exploit")["agent_steps"])
     learned = np.mean(steps[-300:])
-    env = Dial()
+    env = six_action_lock()
     rand = random_episode_lengths(gym.wrappers.TimeLimit(env, 30), 1000, seed=1000).mean()
     assert 5.0 < rand < 7.0
     assert learned < rand / 2, (learned, rand)

@@ -36,7 +36,8 @@ pub enum RewardTime {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GaClock {
-    /// `now` counts action-set formations (macro steps), explore and exploit (default).
+    /// `now` counts action-set formations (macro steps) of explore trials
+    /// (default), and of exploit trials with `exploit_advances_clock`.
     #[default]
     MacroSteps,
     /// `now` counts agent steps.
@@ -221,10 +222,17 @@ pub struct Params {
     pub empty_match_set: EmptyMatchSet,
     /// How the computed prediction is updated.
     pub prediction_update: PredictionUpdate,
-    /// Whether exploit trials update predictions. They run no GA, but they
-    /// advance its clock (`time`), so the explore trials' GA runs about twice
-    /// as often. Default off: exploit trials only measure.
+    /// Whether exploit trials update predictions. They run no GA and, unless
+    /// `exploit_advances_clock`, leave its clock alone, as in XCS practice
+    /// (xcsf counts time only while training). Default off: exploit trials
+    /// only measure.
     pub learn_in_exploit: bool,
+    /// Whether exploit trials that learn (`learn_in_exploit`) also advance
+    /// the GA's clock (`time`), as they did before this switch existed: the
+    /// explore trials' GA then runs about twice as often. Default off; on
+    /// reproduces the `learn_in_exploit` results of commits up to d78103e.
+    /// No effect without `learn_in_exploit`.
+    pub exploit_advances_clock: bool,
     /// Evaluate the match set in parallel (rayon). Results are identical
     /// either way; off by default because repeats already run in parallel.
     pub parallel_matching: bool,
@@ -267,6 +275,7 @@ impl Default for Params {
             empty_match_set: EmptyMatchSet::RandomAction,
             prediction_update: PredictionUpdate::Nlms,
             learn_in_exploit: false,
+            exploit_advances_clock: false,
             parallel_matching: false,
             init: InitSpec::default(),
             net: NetParams::default(),

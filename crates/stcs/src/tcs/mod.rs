@@ -380,6 +380,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         result
     }
 
+    /// Whether this trial advances the GA's clock: explore trials do, and
+    /// exploit trials that learn only with `exploit_advances_clock`.
+    fn ticks(&self, learn: bool, explore: bool) -> bool {
+        explore || (learn && self.params.exploit_advances_clock)
+    }
+
     /// One trial: macro steps until the goal or the macro-step limit. Each
     /// macro step forms \[M\] ([`Self::form_match_set`]), updates \[A\]-1
     /// ([`Self::update_previous`]), forms \[A\] ([`Self::form_action_set`])
@@ -396,7 +402,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         for c in self.pop.classifiers_mut() {
             c.net.reset();
         }
-        if learn && self.params.ga_clock == GaClock::Trials {
+        if self.ticks(learn, explore) && self.params.ga_clock == GaClock::Trials {
             self.time += 1.0;
         }
         let t0 = Instant::now();
@@ -488,7 +494,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             }
         }
         report.macro_steps += 1;
-        if learn && self.params.ga_clock == GaClock::MacroSteps {
+        if self.ticks(learn, explore) && self.params.ga_clock == GaClock::MacroSteps {
             self.time += 1.0;
         }
         Ok(self.prediction_array(&sc.m, &sc.s, &mut sc.pa))
@@ -575,7 +581,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             sc.evaluated.clear();
             report.agent_steps += 1;
             ti += 1;
-            if learn && self.params.ga_clock == GaClock::AgentSteps {
+            if self.ticks(learn, explore) && self.params.ga_clock == GaClock::AgentSteps {
                 self.time += 1.0;
             }
             scale_into(&sc.obs, self.env.bounds(), &mut sc.s);

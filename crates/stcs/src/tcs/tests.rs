@@ -583,14 +583,16 @@ fn population_invariants_over_random_runs() {
     }
 }
 
-/// Each GA clock counts what it names: one exploit trial (learning on) of
-/// two macro steps (t_drop 2, goal after 3 agent steps) and 3 agent steps.
+/// Each GA clock counts what it names: one exploit trial (learning on, and
+/// counted) of two macro steps (t_drop 2, goal after 3 agent steps) and 3
+/// agent steps.
 #[test]
 fn each_ga_clock_counts_its_unit() {
     let clock = |ga_clock| {
         let p = Params {
             t_drop: 2,
             learn_in_exploit: true,
+            exploit_advances_clock: true,
             ga_clock,
             ..Params::default()
         }
@@ -605,6 +607,32 @@ fn each_ga_clock_counts_its_unit() {
     assert_eq!(clock(GaClock::MacroSteps), 4.0);
     assert_eq!(clock(GaClock::AgentSteps), 6.0);
     assert_eq!(clock(GaClock::Trials), 2.0);
+}
+
+/// Exploit trials that learn leave the GA's clock alone unless
+/// `exploit_advances_clock`; explore trials always advance it; exploit
+/// trials that only measure never do.
+#[test]
+fn only_counted_trials_advance_the_ga_clock() {
+    let time_after = |mode, learn_in_exploit, exploit_advances_clock| {
+        let p = Params {
+            t_drop: 2,
+            learn_in_exploit,
+            exploit_advances_clock,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t = engine_with(&[(&[A0], 100.0, 0.5)], 3, p);
+        let r = t.trial(mode, false).unwrap();
+        assert_eq!(r.macro_steps, 2);
+        t.state().time
+    };
+    assert_eq!(time_after(TrialMode::Exploit, true, false), 0.0);
+    assert_eq!(time_after(TrialMode::Exploit, true, true), 2.0);
+    assert_eq!(time_after(TrialMode::Exploit, false, true), 0.0);
+    assert_eq!(time_after(TrialMode::Explore, false, false), 2.0);
+    assert_eq!(time_after(TrialMode::Explore, true, false), 2.0);
 }
 
 #[test]

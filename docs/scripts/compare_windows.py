@@ -8,7 +8,6 @@ Reads RUN/repeat-*/metrics.csv (column exploit_macro_steps) and
 RUN/repeat-*/result.json (final hidden neurons). Needs scipy
 (`pip install scipy`) for the t distribution.
 """
-import csv
 import glob
 import json
 import statistics as st
@@ -16,11 +15,13 @@ import sys
 
 from scipy import stats
 
+from runs import metrics, sd
+
 
 def per_repeat(run, after):
     out = []
-    for p in sorted(glob.glob(f"{run}/repeat-*/metrics.csv")):
-        rows = [r for r in csv.DictReader(open(p)) if int(r["trial"]) > after]
+    for rows in metrics(run, finished=False):
+        rows = [r for r in rows if int(r["trial"]) > after]
         if rows:
             out.append(st.mean(float(r["exploit_macro_steps"]) for r in rows))
     return out
@@ -37,6 +38,5 @@ base = per_repeat(runs[0], after)
 for run in runs:
     v = per_repeat(run, after)
     p = stats.ttest_ind(v, base, equal_var=False).pvalue if run != runs[0] else float("nan")
-    sd = st.stdev(v) if len(v) > 1 else 0.0
-    print(f"{run}: n={len(v)} window mean {st.mean(v):.2f} ± {sd:.2f}, P = {p:.2f}, "
+    print(f"{run}: n={len(v)} window mean {st.mean(v):.2f} ± {sd(v):.2f}, P = {p:.2f}, "
           f"final hidden neurons {hidden(run):.1f}; per repeat {[round(x, 1) for x in v]}")

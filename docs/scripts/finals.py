@@ -8,15 +8,10 @@ Usage: python3 docs/scripts/finals.py [--after T] RUN_DIR...
 With --after T it also prints the mean of the window means of the windows
 ending after trial T. Reads RUN_DIR/repeat-*/metrics.csv (by column name).
 """
-import csv
-import glob
 import statistics as st
 import sys
 
-
-def sd(xs):
-    return st.stdev(xs) if len(xs) > 1 else 0.0
-
+from runs import metrics, sd
 
 args = sys.argv[1:]
 after = None
@@ -25,8 +20,7 @@ if args[:1] == ["--after"]:
     args = args[2:]
 
 for run in args:
-    repeats = [list(csv.DictReader(open(p))) for p in sorted(glob.glob(f"{run}/repeat-*/metrics.csv"))]
-    repeats = [r for r in repeats if r]
+    repeats = metrics(run, finished=False)
     if not repeats:
         print(f"{run}: no metrics")
         continue

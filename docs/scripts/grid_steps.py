@@ -14,13 +14,12 @@ switches; and, per agent step, the share of each move and of moves a wall
 blocked. With `learn_in_exploit` the trials learn, as they did in the run.
 """
 import collections
-import glob
 import math
 import os
 import sys
 import tomllib
 
-import stcs
+from runs import count_trial, exploit_trials
 
 
 def main():
@@ -35,30 +34,22 @@ def main():
     per_trial = collections.Counter()
     per_step = collections.Counter()
     trials = steps = 0
-    for ck in sorted(glob.glob(os.path.join(run, "repeat-*", "checkpoint.json"))):
-        if not os.path.exists(os.path.join(os.path.dirname(ck), "result.json")):
-            continue  # unfinished
-        engine = stcs.Engine.load(ck)
-        for _ in range(n):
-            r = engine.trial("exploit", path=True)
-            path = r["path"]
-            x, y = path[0]["state"]
-            t_opt = math.floor((goal - x - y) / step + 1e-9) + 1
-            trials += 1
-            per_trial["macro steps"] += r["macro_steps"]
-            per_trial["optimal macro steps"] += math.ceil(t_opt / t_drop)
-            per_trial["agent steps"] += r["agent_steps"]
-            per_trial["optimal agent steps"] += t_opt
-            per_trial["action switches"] += r["action_switches"]
-            per_trial["timeouts"] += not r["reached_goal"]
-            for cause, k in r["drops"].items():
-                per_trial["drops: " + cause] += k
-            for a, b in zip(path, path[1:]):
-                move = "NESW"[b["action"]]
-                steps += 1
-                per_step[move] += 1
-                if a["state"] == b["state"]:
-                    per_step["blocked " + move] += 1
+    for r in exploit_trials(run, n):
+        path = r["path"]
+        x, y = path[0]["state"]
+        t_opt = math.floor((goal - x - y) / step + 1e-9) + 1
+        trials += 1
+        per_trial["macro steps"] += r["macro_steps"]
+        per_trial["optimal macro steps"] += math.ceil(t_opt / t_drop)
+        per_trial["agent steps"] += r["agent_steps"]
+        per_trial["optimal agent steps"] += t_opt
+        count_trial(per_trial, r)
+        for a, b in zip(path, path[1:]):
+            move = "NESW"[b["action"]]
+            steps += 1
+            per_step[move] += 1
+            if a["state"] == b["state"]:
+                per_step["blocked " + move] += 1
     print(f"{run}: {trials} exploit trials, {steps} agent steps")
     for k, v in per_trial.items():
         print(f"  per trial  {k:22s} {v / trials:9.3f}")

@@ -10,19 +10,16 @@ repeats), the number of windows above the level after the trial summed over
 repeats, the repeats with none, the highest such window (mean ± sd, range)
 and the final hidden neurons.
 """
-import csv
 import glob
 import os
 import statistics as st
 import sys
 
+from runs import metrics, sd
+
 
 def arg(name, default):
     return type(default)(sys.argv[sys.argv.index(name) + 1]) if name in sys.argv else default
-
-
-def sd(xs):
-    return st.stdev(xs) if len(xs) > 1 else 0.0
 
 
 def main():
@@ -30,11 +27,7 @@ def main():
     after, above = arg("--after", 3000), arg("--above", 3.0)
     for cell in sorted(glob.glob(os.path.join(sweep, "cells", "*"))):
         highs, counts, finals, hidden = [], [], [], []
-        for rep in sorted(glob.glob(os.path.join(cell, "repeat-*"))):
-            if not os.path.exists(os.path.join(rep, "result.json")):
-                continue
-            with open(os.path.join(rep, "metrics.csv")) as f:
-                rows = list(csv.DictReader(f))
+        for rows in metrics(cell):
             late = [float(r["exploit_macro_steps"]) for r in rows if int(r["trial"]) > after]
             highs.append(max(late))
             counts.append(sum(v > above for v in late))

@@ -15,12 +15,10 @@ bins over x in [-1.2, 0.6), v in [-0.07, 0.07]), with the trial count of
 each bin in brackets.
 """
 import collections
-import glob
-import os
 import statistics as st
 import sys
 
-import stcs
+from runs import count_trial, exploit_trials
 
 LONG = 10
 
@@ -35,21 +33,13 @@ def main():
     n = int(sys.argv[2]) if len(sys.argv) > 2 else 100
     macro, agent, starts = [], [], []
     per_trial, moves = collections.Counter(), collections.Counter()
-    for ck in sorted(glob.glob(os.path.join(run, "repeat-*", "checkpoint.json"))):
-        if not os.path.exists(os.path.join(os.path.dirname(ck), "result.json")):
-            continue  # unfinished
-        engine = stcs.Engine.load(ck)
-        for _ in range(n):
-            r = engine.trial("exploit", path=True)
-            macro.append(r["macro_steps"])
-            agent.append(r["agent_steps"])
-            starts.append((*r["path"][0]["state"], r["macro_steps"]))
-            per_trial["timeouts"] += not r["reached_goal"]
-            per_trial["action switches"] += r["action_switches"]
-            for cause, k in r["drops"].items():
-                per_trial["drops: " + cause] += k
-            for p in r["path"][1:]:
-                moves[("backward", "coast", "forward")[p["action"]]] += 1
+    for r in exploit_trials(run, n):
+        macro.append(r["macro_steps"])
+        agent.append(r["agent_steps"])
+        starts.append((*r["path"][0]["state"], r["macro_steps"]))
+        count_trial(per_trial, r)
+        for p in r["path"][1:]:
+            moves[("backward", "coast", "forward")[p["action"]]] += 1
     t, steps = len(macro), sum(moves.values())
     print(f"{run}: {t} exploit trials")
     for name, xs in (("macro steps", macro), ("agent steps", agent)):

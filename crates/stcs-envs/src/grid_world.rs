@@ -9,6 +9,12 @@
 //! `y`), drawn afresh every step; the noise never touches the true position.
 //! With `noise_kind = "additive"` it sees `clamp(x + U(-noise, noise), 0, 1)`
 //! instead, so that a wall or corner is not observed without noise.
+//! With `noise_on = "position"` (the other reading of "the x and y positions
+//! of the agent are subject to noise") the noise moves the agent instead:
+//! after every move the true position becomes `clamp(x * (1 + U(-noise,
+//! noise)), 0, 1)` (likewise `y`, and additive with `noise_kind =
+//! "additive"`), the learner sees it exactly, and the goal test applies to
+//! it. The start is not perturbed.
 //! With `wall_drop = true` (an extension; the paper does not say what a wall
 //! does to a macro step) a move that a wall blocks forces a drop, as the
 //! robot's bumpers do: the engine forms a new match set at the next step.
@@ -60,6 +66,19 @@ pub enum NoiseKind {
     Additive,
 }
 
+/// What the noise applies to (`environment.noise_on`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum NoiseOn {
+    /// The observation: the learner sees a noisy copy of the true position,
+    /// which the noise never touches (default).
+    #[default]
+    Observation,
+    /// The position itself: each move is followed by a noisy displacement of
+    /// the true position, which the learner then sees exactly.
+    Position,
+}
+
 /// Parameters of the continuous grid world. The defaults are the paper's
 /// coarse task (step 0.05); the fine task sets `step = 0.005`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -76,6 +95,10 @@ pub struct GridWorldConfig {
     /// true position") or `additive` (`x + U(-noise, noise)`, noise in units
     /// of the arena's width).
     pub noise_kind: NoiseKind,
+    /// What the noise applies to: `observation` (default: the learner sees
+    /// the true position with noise) or `position` (the noise displaces the
+    /// true position after every move, and the learner sees it exactly).
+    pub noise_on: NoiseOn,
     /// A move that a wall blocks (the true position does not change) forces
     /// a drop of the action set, as the robot's bumpers do. Default false:
     /// the paper does not describe it, and a macro step pushing into a wall
@@ -98,6 +121,7 @@ impl Default for GridWorldConfig {
             step: 0.05,
             noise: 0.05,
             noise_kind: NoiseKind::Multiplicative,
+            noise_on: NoiseOn::Observation,
             wall_drop: false,
             goal: 1.9,
             reward: 1000.0,
@@ -223,10 +247,19 @@ impl GridWorldConfig {
     /// ~1e-12). Otherwise a fixed-seed Monte Carlo of [`min_steps`](Self::min_steps)
     /// over 200 000 starts is used and its standard error reported.
     ///
+    /// With `noise_on = "position"` the noise moves the agent, and no exact
+    /// optimum is known: this returns a fixed-seed Monte Carlo of a policy
+    /// that always moves along its smaller coordinate (North or East; see
+    /// [`greedy_under_position_noise`](Self::greedy_under_position_noise)),
+    /// which bounds the optimum from above.
+    ///
     /// # Panics
     /// If `t_drop == 0`.
     pub fn expected_optimum(&self, t_drop: usize) -> (f64, f64, String) {
         assert!(t_drop > 0, "t_drop must be at least 1");
+        if self.noise_on == NoiseOn::Position {
+            return self.greedy_under_position_noise(t_drop);
+        }
         let g = self.goal;
         let s = self.step;
         if s <= 2.0 - g {
@@ -282,6 +315,53 @@ impl GridWorldConfig {
             );
             (mean, sum_m / n, method)
         }
+    }
+
+    /// Mean agent and macro steps (`ceil(T / t_drop)`) of a policy that
+    /// moves East when `x <= y` and North otherwise (or along the other
+    /// coordinate at its wall), in this world with its noise, over 20 000
+    /// fixed-seed starts of the start distribution, with a description. An
+    /// upper bound on the optimum when the noise moves the agent; its
+    /// standard error is reported.
+    ///
+    /// # Panics
+    /// If `t_drop == 0` or the config is invalid.
+    pub fn greedy_under_position_noise(&self, t_drop: usize) -> (f64, f64, String) {
+        const SAMPLES: usize = 20_000;
+        // No trial of this policy gets near it; a guard against a bad config.
+        const LIMIT: usize = 1_000_000;
+        let mut world = GridWorld::new(self.clone()).expect("a valid grid-world config");
+        let mut rng = stcs::rng::rng_from_seed(stcs::rng::derive_seed(0x6772_6964, 2));
+        let mut obs = [0.0; 2];
+        let (mut sum_t, mut sum_t2, mut sum_m) = (0.0, 0.0, 0.0);
+        for _ in 0..SAMPLES {
+            world.reset(&mut rng, &mut obs);
+            let mut t = 0;
+            while t < LIMIT {
+                let [x, y] = world.position();
+                let east = (x <= y && x < 1.0) || y >= 1.0;
+                t += 1;
+                if world
+                    .step(if east { EAST } else { NORTH }, &mut rng, &mut obs)
+                    .done
+                {
+                    break;
+                }
+            }
+            sum_t += t as f64;
+            sum_t2 += (t * t) as f64;
+            sum_m += crate::macro_steps_for(t, t_drop) as f64;
+        }
+        let n = SAMPLES as f64;
+        let mean = sum_t / n;
+        let se = ((sum_t2 / n - mean * mean) / (n - 1.0)).sqrt();
+        let method = format!(
+            "Monte Carlo, noise on the position: a policy moving East when x <= y and \
+             North otherwise, at {SAMPLES} fixed-seed starts, an upper bound on the \
+             optimum (the noise moves the agent, so no exact optimum is known); \
+             standard error of the agent-step mean {se:.4}"
+        );
+        (mean, sum_m / n, method)
     }
 
     /// A uniform start on `[0, 1]^2`, redrawn while in the goal.
@@ -373,17 +453,35 @@ impl GridWorld {
         ]
     }
 
-    /// Write the noisy observation of the current true position.
+    /// `p` with one draw of the noise, clamped to `[0, 1]`.
+    fn noisy<R: Rng + ?Sized>(&self, p: f64, rng: &mut R) -> f64 {
+        let u: f64 = rng.gen();
+        let e = self.config.noise * (2.0 * u - 1.0);
+        match self.config.noise_kind {
+            NoiseKind::Multiplicative => p * (1.0 + e),
+            NoiseKind::Additive => p + e,
+        }
+        .clamp(0.0, 1.0)
+    }
+
+    /// Write the observation of the current true position: noisy with
+    /// `noise_on = "observation"`, exact with `"position"`.
     fn observe<R: Rng + ?Sized>(&self, rng: &mut R, obs: &mut [f64]) {
-        let n = self.config.noise;
         for (o, p) in obs.iter_mut().zip(self.position()) {
-            let u: f64 = rng.gen();
-            let e = n * (2.0 * u - 1.0);
-            *o = match self.config.noise_kind {
-                NoiseKind::Multiplicative => p * (1.0 + e),
-                NoiseKind::Additive => p + e,
-            }
-            .clamp(0.0, 1.0);
+            *o = match self.config.noise_on {
+                NoiseOn::Observation => self.noisy(p, rng),
+                NoiseOn::Position => p,
+            };
+        }
+    }
+
+    /// With `noise_on = "position"`, displace the true position by the
+    /// noise (after a move); a no-op otherwise.
+    fn displace<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        if self.config.noise_on == NoiseOn::Position {
+            let [x, y] = self.position();
+            let (x, y) = (self.noisy(x, rng), self.noisy(y, rng));
+            self.axes = [Axis::at(x), Axis::at(y)];
         }
     }
 }
@@ -430,6 +528,7 @@ impl Environment for GridWorld {
             WEST => self.axes[0].advance(-1, s),
             _ => panic!("grid world action {action} is not in 0..4"),
         }
+        self.displace(rng);
         self.observe(rng, obs);
         let [x, y] = self.position();
         let done = self.config.in_goal(x + y);
@@ -663,6 +762,94 @@ mod tests {
         let add = noisy(NoiseKind::Additive);
         assert!(add.iter().all(|&o| (0.0..=0.05).contains(&o)));
         assert!(add.iter().filter(|&&o| o > 0.0).count() > 10);
+    }
+
+    /// With the noise on the position, the learner sees the true position,
+    /// which the noise has displaced from where the move put it (by at most
+    /// 5 % of it), and the goal test applies to that position.
+    #[test]
+    fn noise_on_the_position_moves_the_agent_and_is_seen_exactly() {
+        let mut w = world(GridWorldConfig {
+            noise_on: NoiseOn::Position,
+            step: 0.005,
+            ..Default::default()
+        });
+        let mut rng = rng_from_seed(9);
+        let mut obs = [0.0; 2];
+        w.reset(&mut rng, &mut obs);
+        assert_eq!(obs, w.position(), "the start is seen exactly");
+        let mut displaced = 0;
+        for _ in 0..200 {
+            let [x, y] = w.position();
+            let out = w.step(NORTH, &mut rng, &mut obs);
+            let [x2, y2] = w.position();
+            assert_eq!(obs, [x2, y2]);
+            let moved = (y + 0.005).min(1.0);
+            assert!((x2 - x).abs() <= 0.05 * x + 1e-12);
+            assert!((y2 - moved).abs() <= 0.05 * moved + 1e-12);
+            assert!((0.0..=1.0).contains(&x2) && (0.0..=1.0).contains(&y2));
+            displaced += (y2 != moved) as usize;
+            assert_eq!(out.done, x2 + y2 > 1.9 + EXACT_TOL);
+            if out.done {
+                break;
+            }
+        }
+        assert!(displaced > 0);
+        // Without noise both readings are the same world.
+        let path = |noise_on| {
+            let mut w = world(GridWorldConfig {
+                noise_on,
+                noise: 0.0,
+                ..Default::default()
+            });
+            let mut rng = rng_from_seed(3);
+            let mut obs = [0.0; 2];
+            w.reset(&mut rng, &mut obs);
+            let mut seen = obs.to_vec();
+            for a in [NORTH, EAST, EAST, SOUTH, WEST, NORTH] {
+                w.step(a, &mut rng, &mut obs);
+                seen.extend_from_slice(&obs);
+            }
+            seen
+        };
+        assert_eq!(path(NoiseOn::Observation), path(NoiseOn::Position));
+    }
+
+    /// The bound reported with the noise on the position: without noise the
+    /// policy it runs is optimal, so it meets the exact optimum; with the
+    /// paper's noise it stays within a few per cent of it (the noise does
+    /// not carry this policy to the goal sooner: 19.0 agent steps, 1.43
+    /// macro steps, against 18.6 and 1.41).
+    #[test]
+    fn the_position_noise_bound_meets_the_exact_optimum_without_noise() {
+        let exact = GridWorldConfig::default().expected_optimum(20);
+        let quiet = GridWorldConfig {
+            noise_on: NoiseOn::Position,
+            noise: 0.0,
+            ..Default::default()
+        }
+        .expected_optimum(20);
+        assert!(quiet.2.starts_with("Monte Carlo"));
+        // 20 000 starts, agent-step sd about 9: standard error about 0.07.
+        assert!(
+            (quiet.0 - exact.0).abs() < 0.3,
+            "{} vs {}",
+            quiet.0,
+            exact.0
+        );
+        assert!(
+            (quiet.1 - exact.1).abs() < 0.03,
+            "{} vs {}",
+            quiet.1,
+            exact.1
+        );
+        let noisy = GridWorldConfig {
+            noise_on: NoiseOn::Position,
+            ..Default::default()
+        }
+        .expected_optimum(20);
+        assert!((noisy.1 - exact.1).abs() < 0.1, "{noisy:?}");
+        assert!(noisy.0 > exact.0, "{noisy:?}");
     }
 
     #[test]

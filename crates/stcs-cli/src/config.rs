@@ -245,6 +245,10 @@ pub fn from_table(mut tree: toml::Table) -> Result<Config> {
         deep_merge(&mut base, engine.clone());
         tree.insert("engine".into(), toml::Value::Table(base));
     }
+    let env = match tree.get("environment") {
+        Some(toml::Value::Table(t)) => Some(t.clone()),
+        _ => None,
+    };
     let config: Config =
         serde_path_to_error::deserialize(toml::Value::Table(tree)).map_err(|e| {
             let path = e.path().to_string();
@@ -252,6 +256,11 @@ pub fn from_table(mut tree: toml::Table) -> Result<Config> {
             let inner = inner.lines().next().unwrap_or("").trim().to_string();
             if path == "." {
                 anyhow!("{inner}")
+            } else if let Some(msg) = (path == "environment")
+                .then(|| env.as_ref().and_then(environment_error))
+                .flatten()
+            {
+                anyhow!("{msg}")
             } else {
                 anyhow!("key `{path}`: {inner}")
             }
@@ -517,6 +526,33 @@ pub fn config_diff(a: &Config, b: &Config) -> Result<Vec<String>> {
     ))
 }
 
+/// The error in an `environment` table, naming its field: serde reads an
+/// internally tagged enum through a buffer and so loses the path inside it,
+/// so the table (without `kind`) is read again as its kind's own struct.
+/// `None` when the kind is missing or unknown, or the table reads.
+fn environment_error(env: &toml::Table) -> Option<String> {
+    fn probe<T: serde::de::DeserializeOwned>(t: toml::Table) -> Option<String> {
+        let e = serde_path_to_error::deserialize::<_, T>(toml::Value::Table(t)).err()?;
+        let path = e.path().to_string();
+        let inner = e.into_inner().to_string();
+        let inner = inner.lines().next().unwrap_or("").trim().to_string();
+        Some(if path == "." {
+            format!("key `environment`: {inner}")
+        } else {
+            format!("key `environment.{path}`: {inner}")
+        })
+    }
+    let mut t = env.clone();
+    let kind = t.remove("kind")?;
+    match kind.as_str()? {
+        "mountain-car" => probe::<MountainCarConfig>(t),
+        "grid" => probe::<GridWorldConfig>(t),
+        "robot" => probe::<RobotConfig>(t),
+        "custom" => probe::<CustomEnvConfig>(t),
+        _ => None,
+    }
+}
+
 /// An environment config from its kind and `key=value` settings (for `stcs trace`).
 pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
     let mut tree = toml::Table::new();
@@ -528,15 +564,15 @@ pub fn env_config(kind: &str, set: &[String]) -> Result<EnvConfig> {
         set_key(&mut tree, key.trim(), parse_value(value.trim()))
             .with_context(|| format!("--set `{kv}`"))?;
     }
-    let env: EnvConfig =
-        serde_path_to_error::deserialize(toml::Value::Table(tree)).map_err(|e| {
-            let path = e.path().to_string();
-            let inner = e.into_inner().to_string();
-            anyhow!(
-                "environment key `{path}`: {}",
-                inner.lines().next().unwrap_or("").trim()
-            )
-        })?;
+    let env: EnvConfig = EnvConfig::deserialize(toml::Value::Table(tree.clone())).map_err(|e| {
+        match environment_error(&tree) {
+            Some(msg) => anyhow!("{msg}"),
+            None => anyhow!(
+                "environment `{kind}`: {}",
+                e.to_string().lines().next().unwrap_or("")
+            ),
+        }
+    })?;
     let probe = Config {
         representation: Representation::Spiking,
         trials: 1,

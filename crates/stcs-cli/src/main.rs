@@ -15,6 +15,30 @@ use stcs_cli::{args, config, engine, output, replay, report, runner, slurm, trac
 use stcs_cli::{paper, show_classifier, sweep};
 use std::process::ExitCode;
 
+/// `print!` to stdout that ends the program quietly, with status 0, when
+/// stdout is a closed pipe (`stcs trace ... | head`), as Unix filters do,
+/// instead of panicking.
+macro_rules! say {
+    ($($t:tt)*) => { write_out(format_args!($($t)*)) };
+}
+
+/// [`say!`] with a newline.
+macro_rules! sayln {
+    ($($t:tt)*) => { write_out(format_args!("{}\n", format_args!($($t)*))) };
+}
+
+fn write_out(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(args).and_then(|()| out.flush()) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to stdout: {e}");
+        std::process::exit(1);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     match run(cli) {
@@ -34,25 +58,25 @@ fn run(cli: Cli) -> Result<ExitCode> {
     match cli.command {
         Command::Presets => {
             for (name, about, _) in config::PRESETS {
-                println!("{name:<18} {about}");
+                sayln!("{name:<18} {about}");
             }
         }
-        Command::ShowConfig(a) => print!("{}", load(&a, Overrides::default())?.to_toml()?),
+        Command::ShowConfig(a) => say!("{}", load(&a, Overrides::default())?.to_toml()?),
         Command::Optimal(a) => {
             let c = load(&a, Overrides::default())?;
             match with_engine!(c, optimum_for(&c))? {
                 Some(o) => {
-                    println!(
+                    sayln!(
                         "environment: {}  t_drop: {}",
                         c.environment.kind(),
                         c.engine.t_drop
                     );
-                    println!("optimal agent steps: {:.3}", o.agent_steps);
-                    println!("optimal macro steps: {:.3}", o.macro_steps);
+                    sayln!("optimal agent steps: {:.3}", o.agent_steps);
+                    sayln!("optimal macro steps: {:.3}", o.macro_steps);
                     if let (Some(m), Some(s)) = (o.static_macro_steps, o.static_agent_steps) {
-                        println!("static start: {s:.3} agent steps, {m:.3} macro steps");
+                        sayln!("static start: {s:.3} agent steps, {m:.3} macro steps");
                     }
-                    println!("method: {}", o.method);
+                    sayln!("method: {}", o.method);
                 }
                 None => bail!(
                     "environment `{}` has no optimum estimate",
@@ -83,21 +107,21 @@ fn run(cli: Cli) -> Result<ExitCode> {
         Command::Slurm(a) => {
             let w = slurm::write(&a)?;
             for job in &w.arrays {
-                println!(
+                sayln!(
                     "wrote {} (array tasks 0-{}, run directory {})",
                     job.script.display(),
                     job.tasks.saturating_sub(1),
                     job.run_dir.display()
                 );
             }
-            println!("wrote {}", w.report.display());
+            sayln!("wrote {}", w.report.display());
             if a.submit {
-                print!("{}", slurm::submit(&w)?);
+                say!("{}", slurm::submit(&w)?);
             } else {
-                print!("{}", slurm::instructions(&w));
+                say!("{}", slurm::instructions(&w));
             }
         }
-        Command::Trace(a) => print!("{}", trace::trace(&a)?),
+        Command::Trace(a) => say!("{}", trace::trace(&a)?),
         Command::Replay(a) => {
             let (svg, png) = replay::replay(&a)?;
             eprintln!("replay written to {} and {}", svg.display(), png.display());

@@ -57,6 +57,11 @@ fn probability_above_one() {
 fn set_with_a_bad_value() {
     bad_set("engine.t_drop=many", "engine.t_drop");
     bad_set("trials", "key=value");
+    // Inside the environment table too (read through its `kind` tag), the
+    // error names the field, not just `environment`.
+    bad_set("environment.step=\"far\"", "`environment.step`");
+    bad_set("environment.noise_on=\"both\"", "`environment.noise_on`");
+    bad_set("environment.nosie=1", "`environment.nosie`");
 }
 
 #[test]

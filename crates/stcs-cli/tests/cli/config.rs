@@ -66,6 +66,52 @@ fn optimal_prints_grid_optimum() {
     );
 }
 
+/// A reader that goes away (`stcs optimal grid-0.05 | head -1`) ends the
+/// program quietly, with success, and no panic.
+#[test]
+fn a_closed_stdout_is_not_a_panic() {
+    use std::process::{Command, Stdio};
+    let t = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stcs"))
+        .args(["optimal", "grid-0.05"])
+        .current_dir(t.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take()); // the reader is gone before anything is written
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+/// The grid's noise on the position: `optimal` reports the Monte Carlo bound.
+#[test]
+fn optimal_under_position_noise_is_a_bound() {
+    let t = tempfile::tempdir().unwrap();
+    let out = ok(
+        t.path(),
+        &[
+            "optimal",
+            "grid-0.05",
+            "--set",
+            "environment.noise_on=\"position\"",
+        ],
+    );
+    assert!(out.contains("upper bound on the optimum"), "{out}");
+    fails(
+        t.path(),
+        &[
+            "optimal",
+            "grid-0.05",
+            "--set",
+            "environment.noise_on=\"both\"",
+        ],
+        "`environment.noise_on`: unknown variant `both`",
+    );
+}
+
 #[test]
 fn trace_prints_csv() {
     let t = tempfile::tempdir().unwrap();

@@ -123,8 +123,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
         }
         Command::Trace(a) => say!("{}", trace::trace(&a)?),
         Command::Replay(a) => {
-            let (svg, png) = replay::replay(&a)?;
-            eprintln!("replay written to {} and {}", svg.display(), png.display());
+            let r = replay::replay(&a)?;
+            for t in &r.titles {
+                sayln!("{t}");
+            }
+            eprintln!("replay written to {} and {}", r.svg.display(), r.png.display());
         }
         Command::Sweep(a) => sweep_cmd(a)?,
         Command::Paper(a) if a.report_only => {

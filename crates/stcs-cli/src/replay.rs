@@ -87,8 +87,21 @@ impl Scene {
     }
 }
 
-/// Draw the replay of `a.dir`; returns the SVG and PNG paths written.
-pub fn replay(a: &ReplayArgs) -> Result<(PathBuf, PathBuf)> {
+/// What [`replay`] wrote.
+#[derive(Clone, Debug)]
+pub struct Replayed {
+    /// The SVG file.
+    pub svg: PathBuf,
+    /// The PNG file.
+    pub png: PathBuf,
+    /// One line per panel (stage): its trial and the path's macro and agent
+    /// steps, as the pictures title them.
+    pub titles: Vec<String>,
+}
+
+/// Draw the replay of `a.dir`; returns the files written and the panels'
+/// titles.
+pub fn replay(a: &ReplayArgs) -> Result<Replayed> {
     let (config, _) = load_run_config(&a.dir)?;
     if a.repeat >= config.repeats {
         bail!(
@@ -138,11 +151,9 @@ pub fn replay(a: &ReplayArgs) -> Result<(PathBuf, PathBuf)> {
         }
         panels.push(Panel { stage, report });
     }
-    for p in &panels {
-        println!("{}", title(p));
-    }
     write_pictures(&svg, &png, &scene, &panels)?;
-    Ok((svg, png))
+    let titles = panels.iter().map(title).collect();
+    Ok(Replayed { svg, png, titles })
 }
 
 fn replay_stage<E: RunEngine>(config: &Config, path: &Path, seed: u64) -> Result<TrialReport> {

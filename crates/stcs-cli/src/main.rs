@@ -77,6 +77,14 @@ fn run(cli: Cli) -> Result<ExitCode> {
                         sayln!("static start: {s:.3} agent steps, {m:.3} macro steps");
                     }
                     sayln!("method: {}", o.method);
+                    if c.engine.t_drop_timer == stcs::lcs::TDropTimer::Action {
+                        sayln!(
+                            "note: with engine.t_drop_timer = \"action\" an action switch \
+                             restarts the timeout, so a policy that switches in time solves \
+                             every start in 1 macro step; the macro-step figures above are \
+                             for the default timer"
+                        );
+                    }
                 }
                 None => bail!(
                     "environment `{}` has no optimum estimate",
@@ -127,7 +135,11 @@ fn run(cli: Cli) -> Result<ExitCode> {
             for t in &r.titles {
                 sayln!("{t}");
             }
-            eprintln!("replay written to {} and {}", r.svg.display(), r.png.display());
+            eprintln!(
+                "replay written to {} and {}",
+                r.svg.display(),
+                r.png.display()
+            );
         }
         Command::Sweep(a) => sweep_cmd(a)?,
         Command::Paper(a) if a.report_only => {

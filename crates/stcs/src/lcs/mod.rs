@@ -12,6 +12,6 @@ pub(crate) mod testnet;
 pub use classifier::Classifier;
 pub use params::{
     BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, ParamError, Params,
-    PredictionUpdate, RewardTime,
+    PredictionUpdate, RewardTime, TDropTimer,
 };
 pub use population::{Population, PopulationSummary};

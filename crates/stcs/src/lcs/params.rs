@@ -89,6 +89,24 @@ pub enum BootstrapDiscount {
     Rho,
 }
 
+/// What the drop-decision cycle's timeout `t_drop` times (`t_drop_timer`).
+///
+/// The paper: "If no classifiers match the state, or a timeout t_drop is
+/// reached, the drop-decision cycle is terminated", and t_drop is scaled
+/// with the grid's step "preserving the average optimal macro steps".
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TDropTimer {
+    /// The macro step: \[A\] controls the agent for at most `t_drop` agent
+    /// steps, whatever actions it takes in them (default).
+    #[default]
+    MacroStep,
+    /// One action: the timer restarts whenever \[A\] switches action, so a
+    /// macro step ends on a timeout only after `t_drop` agent steps of the
+    /// same action and may outlast `t_drop` (an alternative reading).
+    Action,
+}
+
 /// How the computed prediction's weights move towards the target
 /// (`prediction_update`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
@@ -188,6 +206,8 @@ pub struct Params {
     /// `t_drop`: maximum agent steps one action set controls the agent
     /// (mountain car 20, grid 0.05: 20, grid 0.005: 200, robot 300; paper).
     pub t_drop: usize,
+    /// What `t_drop` times: the macro step (default) or one action.
+    pub t_drop_timer: TDropTimer,
     /// Initial error of a covered classifier (Wilson 2001: 0).
     pub initial_error: f64,
     /// Initial fitness of a covered classifier (Wilson 2001: 0.01).
@@ -261,6 +281,7 @@ impl Default for Params {
             phi: 0.45,
             rho: 0.005,
             t_drop: 20,
+            t_drop_timer: TDropTimer::MacroStep,
             initial_error: 0.0,
             initial_fitness: 0.01,
             max_macro_steps: 200,

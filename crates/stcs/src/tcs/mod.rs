@@ -4,17 +4,22 @@
 //! One trial is a chain of macro steps. A macro step forms \[M\] from the
 //! current state (every classifier processes it, advancing its own membrane
 //! state), picks a system action, forms \[A\] and lets \[A\] control the agent in
-//! the drop-decision cycle until it is dropped, `t_drop` agent steps pass, or
-//! the goal is reached. The set that was dropped becomes \[A\]-1 and is updated
-//! at the next \[M\] formation with `P = exp(-rho t_i) maxP`; at the goal \[A\] is
-//! updated with `P = exp(-phi t_t) r`.
+//! the drop-decision cycle until it is dropped, `t_drop` agent steps pass (of
+//! the macro step, or with `t_drop_timer = "action"` of one action), or the
+//! goal is reached. The set that was dropped becomes \[A\]-1 and is updated at
+//! the next \[M\] formation with the paper's `P = exp(-rho t_i) maxP`; at the
+//! goal \[A\] is updated with `P = exp(-phi t_t) r`. Under the default
+//! `reward_time = "macro_steps_to_go"`, `t_t` is 1 at the goal and the
+//! bootstrapped target carries one more `exp(-phi)`
+//! (`bootstrap_discount = "phi_and_rho"`), so that every macro step costs a
+//! factor `exp(-phi)`.
 
 use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
 use crate::lcs::{
     BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, Population,
-    PredictionUpdate, RewardTime,
+    PredictionUpdate, RewardTime, TDropTimer,
 };
 use crate::net::Network;
 use crate::rng::{rng_from_seed, StcsRng};
@@ -572,6 +577,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         report: &mut TrialReport,
     ) -> CycleEnd {
         let mut ti = 0usize;
+        // Agent steps the timeout counts: all of the macro step's, or (with
+        // `t_drop_timer = "action"`) those since the last action switch.
+        let mut timer = 0usize;
         let mut reward = 0.0;
         loop {
             let t0 = Instant::now();
@@ -581,6 +589,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             sc.evaluated.clear();
             report.agent_steps += 1;
             ti += 1;
+            timer += 1;
             if self.ticks(learn, explore) && self.params.ga_clock == GaClock::AgentSteps {
                 self.time += 1.0;
             }
@@ -606,7 +615,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             let dropped = if out.forced_drop {
                 report.drops.forced += 1;
                 true
-            } else if ti >= self.params.t_drop {
+            } else if timer >= self.params.t_drop {
                 report.drops.t_drop += 1;
                 true
             } else {
@@ -615,6 +624,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                         if next != action {
                             report.action_switches += 1;
                             action = next;
+                            if self.params.t_drop_timer == TDropTimer::Action {
+                                timer = 0;
+                            }
                         }
                         false
                     }

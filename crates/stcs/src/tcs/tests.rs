@@ -408,6 +408,32 @@ fn members_disagree_and_a_winner_is_picked() {
     assert_eq!(t.population().classifiers()[0].experience, 0);
 }
 
+/// `t_drop_timer`: the macro step's agent steps (default) or those since
+/// the last in-[A] action switch. A member switching action at every step
+/// times out every `t_drop` steps under the first and never under the
+/// second; one that keeps its action times out under both.
+#[test]
+fn the_t_drop_timer_counts_the_macro_step_or_one_action() {
+    let steps = |timer, script: &[Bits]| {
+        let p = Params {
+            t_drop: 3,
+            t_drop_timer: timer,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t = engine_with(&[(script, 100.0, 0.5)], 8, p);
+        let r = t.trial(TrialMode::Exploit, false).unwrap();
+        assert!(r.reached_goal);
+        (r.macro_steps, r.agent_steps, r.drops.t_drop)
+    };
+    let zigzag: &[Bits] = &[A0, A1, A0, A1, A0, A1, A0, A1, A0, A1, A0, A1];
+    assert_eq!(steps(TDropTimer::MacroStep, zigzag), (3, 8, 2));
+    assert_eq!(steps(TDropTimer::Action, zigzag), (1, 8, 0));
+    assert_eq!(steps(TDropTimer::MacroStep, &[A0]), (3, 8, 2));
+    assert_eq!(steps(TDropTimer::Action, &[A0]), (3, 8, 2));
+}
+
 #[test]
 fn a_forced_drop_ends_the_macro_step_before_the_members_see_the_state() {
     // Both advocate 0 at [M]. At agent step 2 the environment forces a drop:

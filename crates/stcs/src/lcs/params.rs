@@ -103,7 +103,10 @@ pub enum TDropTimer {
     MacroStep,
     /// One action: the timer restarts whenever \[A\] switches action, so a
     /// macro step ends on a timeout only after `t_drop` agent steps of the
-    /// same action and may outlast `t_drop` (an alternative reading).
+    /// same action and may outlast `t_drop` (an alternative reading). A
+    /// trial then also times out after `max_macro_steps * t_drop` agent
+    /// steps in all (the most the default timer allows), since a macro step
+    /// that keeps switching would otherwise never end.
     Action,
 }
 

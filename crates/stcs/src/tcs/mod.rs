@@ -385,6 +385,21 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         result
     }
 
+    /// The agent steps after which a trial times out: with the default
+    /// timer a trial's `max_macro_steps` macro steps last at most `t_drop`
+    /// agent steps each, and with `t_drop_timer = "action"`, under which a
+    /// macro step that keeps switching action never times out, the trial
+    /// gets that budget of agent steps in all (else unbounded).
+    fn agent_step_limit(&self) -> usize {
+        match self.params.t_drop_timer {
+            TDropTimer::MacroStep => usize::MAX,
+            TDropTimer::Action => self
+                .params
+                .max_macro_steps
+                .saturating_mul(self.params.t_drop),
+        }
+    }
+
     /// Whether this trial advances the GA's clock: explore trials do, and
     /// exploit trials that learn only with `exploit_advances_clock`.
     fn ticks(&self, learn: bool, explore: bool) -> bool {
@@ -609,7 +624,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 }
                 return CycleEnd::Goal;
             }
-            if out.truncated {
+            if out.truncated || report.agent_steps >= self.agent_step_limit() {
                 return CycleEnd::Truncated;
             }
             let dropped = if out.forced_drop {

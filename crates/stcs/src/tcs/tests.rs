@@ -432,6 +432,22 @@ fn the_t_drop_timer_counts_the_macro_step_or_one_action() {
     assert_eq!(steps(TDropTimer::Action, zigzag), (1, 8, 0));
     assert_eq!(steps(TDropTimer::MacroStep, &[A0]), (3, 8, 2));
     assert_eq!(steps(TDropTimer::Action, &[A0]), (3, 8, 2));
+    // A set that switches forever and never reaches the goal ends the trial
+    // after max_macro_steps * t_drop agent steps.
+    let p = Params {
+        t_drop: 3,
+        t_drop_timer: TDropTimer::Action,
+        max_macro_steps: 4,
+        ..Params::default()
+    }
+    .check()
+    .unwrap();
+    let mut t = engine_with(&[(zigzag, 100.0, 0.5)], 1000, p);
+    let r = t.trial(TrialMode::Exploit, false).unwrap();
+    assert_eq!(
+        (r.reached_goal, r.macro_steps, r.agent_steps),
+        (false, 1, 12)
+    );
 }
 
 #[test]

@@ -297,23 +297,16 @@ impl GridWorldConfig {
         } else {
             const SAMPLES: usize = 200_000;
             let mut rng = stcs::rng::rng_from_seed(stcs::rng::derive_seed(0x6772_6964, 1));
-            let (mut sum_t, mut sum_t2, mut sum_m) = (0.0, 0.0, 0.0);
-            for _ in 0..SAMPLES {
+            let (mean, macro_, se) = monte_carlo(SAMPLES, t_drop, || {
                 let [x, y] = self.sample_start(&mut rng);
-                let t = self.min_steps(x, y) as usize;
-                sum_t += t as f64;
-                sum_t2 += (t * t) as f64;
-                sum_m += crate::macro_steps_for(t, t_drop) as f64;
-            }
-            let n = SAMPLES as f64;
-            let mean = sum_t / n;
-            let se = ((sum_t2 / n - mean * mean) / (n - 1.0)).sqrt();
+                self.min_steps(x, y) as usize
+            });
             let method = format!(
                 "Monte Carlo: exact per-start minimum (min over East/North splits) at \
                  {SAMPLES} fixed-seed uniform non-goal starts; standard error of the \
                  agent-step mean {se:.4}"
             );
-            (mean, sum_m / n, method)
+            (mean, macro_, method)
         }
     }
 
@@ -333,8 +326,7 @@ impl GridWorldConfig {
         let mut world = GridWorld::new(self.clone()).expect("a valid grid-world config");
         let mut rng = stcs::rng::rng_from_seed(stcs::rng::derive_seed(0x6772_6964, 2));
         let mut obs = [0.0; 2];
-        let (mut sum_t, mut sum_t2, mut sum_m) = (0.0, 0.0, 0.0);
-        for _ in 0..SAMPLES {
+        let (mean, macro_, se) = monte_carlo(SAMPLES, t_drop, || {
             world.reset(&mut rng, &mut obs);
             let mut t = 0;
             while t < LIMIT {
@@ -348,20 +340,15 @@ impl GridWorldConfig {
                     break;
                 }
             }
-            sum_t += t as f64;
-            sum_t2 += (t * t) as f64;
-            sum_m += crate::macro_steps_for(t, t_drop) as f64;
-        }
-        let n = SAMPLES as f64;
-        let mean = sum_t / n;
-        let se = ((sum_t2 / n - mean * mean) / (n - 1.0)).sqrt();
+            t
+        });
         let method = format!(
             "Monte Carlo, noise on the position: a policy moving East when x <= y and \
              North otherwise, at {SAMPLES} fixed-seed starts, an upper bound on the \
              optimum (the noise moves the agent, so no exact optimum is known); \
              standard error of the agent-step mean {se:.4}"
         );
-        (mean, sum_m / n, method)
+        (mean, macro_, method)
     }
 
     /// A uniform start on `[0, 1]^2`, redrawn while in the goal.
@@ -374,6 +361,23 @@ impl GridWorldConfig {
             }
         }
     }
+}
+
+/// Mean agent steps, mean macro steps (`ceil(T / t_drop)`) and the standard
+/// error of the agent-step mean over `samples` draws of `trial`, which
+/// returns one start's agent steps `T`.
+fn monte_carlo(samples: usize, t_drop: usize, mut trial: impl FnMut() -> usize) -> (f64, f64, f64) {
+    let (mut sum_t, mut sum_t2, mut sum_m) = (0.0, 0.0, 0.0);
+    for _ in 0..samples {
+        let t = trial();
+        sum_t += t as f64;
+        sum_t2 += (t * t) as f64;
+        sum_m += crate::macro_steps_for(t, t_drop) as f64;
+    }
+    let n = samples as f64;
+    let mean = sum_t / n;
+    let se = ((sum_t2 / n - mean * mean) / (n - 1.0)).sqrt();
+    (mean, sum_m / n, se)
 }
 
 /// One coordinate: `origin + k * step`.

@@ -2,14 +2,16 @@
 //! shape, and one \[M\] formation at N = 1000 and N = 20000.
 //!
 //! ```text
-//! cargo run --release -p stcs --example cpu_time [-- ROUNDS [WHAT]]
+//! cargo run --release -p stcs --example cpu_time [-- ROUNDS [WHAT [CODING]]]
 //! ```
 //!
 //! `WHAT` is `all` (the default), `activate` (the networks only), `match`
 //! (\[M\] only, e.g. to profile it with `perf record`), `match-N` (\[M\]
 //! at population size `N` only, e.g. `match-1000`) or `match-N-H` (the same
 //! with networks built with `H - 2` to `H + 2` hidden neurons, as evolved
-//! populations have: `match-1000-12`).
+//! populations have: `match-1000-12`). `CODING` is how \[M\]'s inputs
+//! enter the networks: `neurons` (the default, the literal reading's input
+//! neurons) or `currents` (the presets' coding).
 //!
 //! Criterion measures wall-clock time, which on a shared machine includes
 //! time spent descheduled. This program times the same workloads (built by
@@ -23,7 +25,7 @@
 mod support;
 
 use anyhow::{bail, Context, Result};
-use stcs::net::{Mlp, NetParams, Network, Spiking};
+use stcs::net::{InputCoding, Mlp, NetParams, Network, Spiking};
 use std::hint::black_box;
 
 /// The calling thread's on-CPU time in nanoseconds.
@@ -70,6 +72,11 @@ fn main() -> Result<()> {
         },
     };
     let what = std::env::args().nth(2).unwrap_or_else(|| "all".into());
+    let coding = match std::env::args().nth(3).as_deref() {
+        None | Some("neurons") => InputCoding::Neurons,
+        Some("currents") => InputCoding::Currents,
+        Some(c) => bail!("CODING `{c}` is not one of neurons, currents"),
+    };
     let mut sizes = vec![(1000, 4000), (20000, 150)];
     let mut hidden = None;
     let (nets, matching) = match what.as_str() {
@@ -106,16 +113,18 @@ fn main() -> Result<()> {
     let states = support::match_states();
     for (n, reps) in sizes {
         let mut tcs = match hidden {
-            None => support::match_engine(n),
+            None => support::match_engine_with(n, coding, |i| 1 + i % 3),
             // Hidden layers of H - 2 to H + 2 neurons.
-            Some(h) => support::match_engine_with(n, |i| (h + i % 5).saturating_sub(2).max(1)),
+            Some(h) => {
+                support::match_engine_with(n, coding, |i| (h + i % 5).saturating_sub(2).max(1))
+            }
         };
         let ns = best(rounds, reps, |k| {
             black_box(tcs.match_count(black_box(&states[k % support::INPUTS])));
         })?;
         let mean = tcs.population().summary().hidden_neurons;
         println!(
-            "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s, mean hidden {mean:.1})",
+            "[M]       spiking  N = {n:<8} {:>10.1} us ({:.1} M evaluations/s, mean hidden {mean:.1}, {coding:?})",
             ns / 1000.0,
             n as f64 / ns * 1000.0
         );

@@ -9,7 +9,7 @@
 use rand::Rng;
 use stcs::env::{Environment, Outcome, StateError};
 use stcs::lcs::{Classifier, Params, Population};
-use stcs::net::{Activation, InitSpec, NetParams, Network, Spiking};
+use stcs::net::{Activation, InitSpec, InputCoding, NetParams, Network, Spiking};
 use stcs::rng::rng_from_seed;
 use stcs::tcs::{Tcs, TcsState};
 
@@ -96,15 +96,24 @@ impl Environment for Square {
 /// the GA leaves them: built with 1 to 3 hidden neurons (cycling), then
 /// mutated three times each.
 pub fn match_engine(n: usize) -> Tcs<Spiking, Square> {
-    match_engine_with(n, |i| 1 + i % 3)
+    match_engine_with(n, InputCoding::Neurons, |i| 1 + i % 3)
 }
 
-/// As [`match_engine`], classifier `i` built with `hidden(i)` hidden
-/// neurons (evolved populations of the paper's tasks reach means of about
-/// 12 on mountain car).
-pub fn match_engine_with(n: usize, hidden: impl Fn(usize) -> usize) -> Tcs<Spiking, Square> {
+/// As [`match_engine`], with inputs entering as `coding` says (the
+/// literal reading's input neurons, or the presets' currents) and
+/// classifier `i` built with `hidden(i)` hidden neurons (evolved
+/// populations of the paper's tasks reach means of about 12 on mountain
+/// car).
+pub fn match_engine_with(
+    n: usize,
+    coding: InputCoding,
+    hidden: impl Fn(usize) -> usize,
+) -> Tcs<Spiking, Square> {
     let mut rng = rng_from_seed(2024);
-    let np = NetParams::default();
+    let np = NetParams {
+        input_coding: coding,
+        ..NetParams::default()
+    };
     let mut pop = Population::new();
     for i in 0..n {
         let init = InitSpec {
@@ -119,6 +128,7 @@ pub fn match_engine_with(n: usize, hidden: impl Fn(usize) -> usize) -> Tcs<Spiki
     }
     let params = Params {
         population: n,
+        net: np,
         ..Params::default()
     }
     .check()

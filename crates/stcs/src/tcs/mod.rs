@@ -595,6 +595,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         // Agent steps the timeout counts: all of the macro step's, or (with
         // `t_drop_timer = "action"`) those since the last action switch.
         let mut timer = 0usize;
+        let agent_step_limit = self.agent_step_limit();
         let mut reward = 0.0;
         loop {
             let t0 = Instant::now();
@@ -624,7 +625,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
                 }
                 return CycleEnd::Goal;
             }
-            if out.truncated || report.agent_steps >= self.agent_step_limit() {
+            if out.truncated || report.agent_steps >= agent_step_limit {
                 return CycleEnd::Truncated;
             }
             let dropped = if out.forced_drop {

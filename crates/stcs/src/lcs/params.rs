@@ -225,6 +225,11 @@ pub struct Params {
     pub ga_clock: GaClock,
     /// The set the GA trigger and time stamps use.
     pub ga_niche: Niche,
+    /// The set the GA's parents are drawn from: the members that survived
+    /// the drop-decision cycle (`Survivors`, default), or \[A\] as formed
+    /// from \[M\] (`Formed`; with `ga_niche = "formed"` the GA then uses one
+    /// set throughout, as XCS does).
+    pub ga_parents: Niche,
     /// Which set the relative accuracy (fitness) is computed over. Only the
     /// survivors of the drop-decision cycle are updated; with `Survivors` a
     /// lone survivor gets relative accuracy 1 whatever its error, so fitness
@@ -256,6 +261,12 @@ pub struct Params {
     /// reproduces the `learn_in_exploit` results of commits up to d78103e.
     /// No effect without `learn_in_exploit`.
     pub exploit_advances_clock: bool,
+    /// Whether exploit trials cover: create classifiers for the actions
+    /// missing from \[M\], as XCS does whenever it forms \[M\] (xcsf covers
+    /// on every match set). Default off: only explore trials cover, and
+    /// exploit trials leave the population unchanged. Static-start trials
+    /// never cover.
+    pub cover_in_exploit: bool,
     /// Evaluate the match set in parallel (rayon). Results are identical
     /// either way; off by default because repeats already run in parallel.
     pub parallel_matching: bool,
@@ -292,6 +303,7 @@ impl Default for Params {
             reward_time: RewardTime::MacroStepsToGo,
             ga_clock: GaClock::MacroSteps,
             ga_niche: Niche::Survivors,
+            ga_parents: Niche::Survivors,
             fitness_niche: Niche::Survivors,
             set_size_niche: Niche::Survivors,
             bootstrap_discount: BootstrapDiscount::PhiAndRho,
@@ -300,6 +312,7 @@ impl Default for Params {
             prediction_update: PredictionUpdate::Nlms,
             learn_in_exploit: false,
             exploit_advances_clock: false,
+            cover_in_exploit: false,
             parallel_matching: false,
             init: InitSpec::default(),
             net: NetParams::default(),

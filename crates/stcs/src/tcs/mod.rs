@@ -450,10 +450,11 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         sc.prev.clear();
         sc.prev_formed.clear();
         sc.evaluated.clear();
+        let cover = explore || (mode == TrialMode::Exploit && self.params.cover_in_exploit);
         // [A]-1's agent steps and discounted external reward, once there is one.
         let mut prev = None;
         while report.macro_steps < self.params.max_macro_steps {
-            let max_p = self.form_match_set(learn, explore, sc, &mut report)?;
+            let max_p = self.form_match_set(learn, explore, cover, sc, &mut report)?;
             // As in XCS: the action is chosen and [A] formed from [M] and its
             // prediction array as formed, before [A]-1's update and GA.
             let mut action = self.form_action_set(explore, sc, &mut report);
@@ -484,13 +485,15 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         Ok(report)
     }
 
-    /// Form \[M\] for the current state (covering on explore trials only),
-    /// count the macro step and fill the prediction array; returns the best
-    /// prediction (`None`: \[M\] is empty).
+    /// Form \[M\] for the current state (covering if `cover`: explore
+    /// trials, and exploit trials with `cover_in_exploit`), count the macro
+    /// step and fill the prediction array; returns the best prediction
+    /// (`None`: \[M\] is empty).
     fn form_match_set(
         &mut self,
         learn: bool,
         explore: bool,
+        cover: bool,
         sc: &mut Scratch,
         report: &mut TrialReport,
     ) -> Result<Option<f64>, TcsError> {
@@ -498,7 +501,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         self.match_set_reusing(&sc.s, &mut sc.m, &sc.evaluated, &mut sc.mark, &mut sc.rest);
         sc.evaluated.clear();
         self.times.match_set += since(t0);
-        if explore {
+        if cover {
             let t0 = Instant::now();
             let deletion0 = self.times.deletion;
             let (failed, created) =
@@ -1059,8 +1062,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// Run the GA in `live[which]` (the surviving, updated set) if its
     /// trigger fires (returns whether it did). `live[formed]` is the same set
     /// as formed from \[M\]; with `ga_niche = "formed"` the trigger and the
-    /// time stamps use it, else `live[which]`. Every set in `live` is kept
-    /// valid across deletions.
+    /// time stamps use it, else `live[which]`, and with `ga_parents =
+    /// "formed"` the parents are drawn from it, else from `live[which]`.
+    /// Every set in `live` is kept valid across deletions.
     fn run_ga_in(&mut self, which: usize, formed: usize, live: &mut [&mut Vec<usize>]) -> bool {
         let p = self.params.clone();
         let now = self.time;
@@ -1077,7 +1081,10 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         for &i in live[niche].iter() {
             self.pop.classifiers_mut()[i].ts = now;
         }
-        let set: &[usize] = live[which];
+        let set: &[usize] = match p.ga_parents {
+            Niche::Formed => live[formed],
+            Niche::Survivors => live[which],
+        };
         let parents = [
             ga::roulette(self.pop.classifiers(), set, &mut self.rng),
             ga::roulette(self.pop.classifiers(), set, &mut self.rng),

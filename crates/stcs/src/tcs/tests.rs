@@ -277,6 +277,61 @@ fn a_ga_deletion_never_leaves_an_empty_action_set_in_control() {
     assert_eq!(t.env().actions[..2], [0, 0]);
 }
 
+/// `ga_parents` picks the set the GA's parents come from. [A] as formed is
+/// {0, 1}; 1 stops matching after the first agent step and is pruned (its
+/// `F p` is 0, so the drop decision keeps the matching 0), but its fitness
+/// is by far the largest: drawn from [A] as formed, both parents are 1.
+#[test]
+fn ga_parents_come_from_the_survivors_or_from_the_set_as_formed() {
+    let copies_of_1 = |ga_parents| {
+        let p = Params {
+            t_drop: 20,
+            theta_ga: 0.0,
+            reward_time: RewardTime::MacroSteps,
+            ga_subsumption: false,
+            ga_parents,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t = engine_with(&[(&[A0], 100.0, 0.9), (&[A0, NO], 0.0, 1e6)], 3, p);
+        let r = t.trial(TrialMode::Explore, false).unwrap();
+        assert_eq!((r.macro_steps, r.ga_events), (1, 1), "{r:?}");
+        assert_eq!(t.updates[0].0, vec![0]);
+        let script_1 = t.population().classifiers()[1].net.script.clone();
+        t.population()
+            .classifiers()
+            .iter()
+            .filter(|c| c.net.script == script_1)
+            .count()
+    };
+    assert_eq!(copies_of_1(Niche::Survivors), 1);
+    assert_eq!(copies_of_1(Niche::Formed), 3);
+}
+
+/// With `cover_in_exploit`, exploit trials cover as explore trials do;
+/// without it they leave the population alone, and static-start trials
+/// never cover.
+#[test]
+fn exploit_trials_cover_only_when_asked() {
+    let run = |cover_in_exploit, mode| {
+        let p = Params {
+            cover_in_exploit,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t: Tcs<Scripted, _> = Tcs::new(p, ScriptEnv::new(3), 9);
+        let r = t.trial(mode, false).unwrap();
+        (r.covered, t.population().len())
+    };
+    assert_eq!(run(false, TrialMode::Exploit), (0, 0));
+    let (covered, len) = run(true, TrialMode::Exploit);
+    assert!(covered >= 2 && len == covered, "{covered} {len}");
+    assert_eq!(run(true, TrialMode::Static), (0, 0));
+    assert!(run(false, TrialMode::Explore).0 >= 2);
+}
+
 /// `bootstrap_discount = "rho"` drops the extra `exp(-phi)` of
 /// `macro_steps_to_go` from the bootstrapped target; `set_size_niche =
 /// "formed"` estimates the action-set size over [A] as formed.

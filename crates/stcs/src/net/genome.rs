@@ -16,7 +16,7 @@
 //! Every [`Genome`] that exists is valid: the constructors and
 //! deserialisation check the shape, the weight and bias ranges and the rates.
 
-use super::{InitSpec, NetParams, NetworkStats, Rates};
+use super::{ConnectionToggles, InitSpec, NetParams, NetworkStats, Rates};
 use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
@@ -468,8 +468,10 @@ impl Genome {
     /// 3. with probability `psi`, once: with probability `omega` append a
     ///    hidden neuron (unless the network has `params.max_hidden`, when
     ///    that is not 0), else remove a uniformly random one (never the last);
-    /// 4. every site with probability `tau` toggled; a new connection gets a
-    ///    uniform weight in range.
+    /// 4. every site with probability `tau` toggled (with
+    ///    `params.connection_toggles = OneSite`: with probability `tau`, once,
+    ///    one uniformly random site); a new connection gets a uniform weight
+    ///    in range.
     pub(crate) fn mutate<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
         self.adapt_rates(params, rng);
         self.perturb_weights(params, rng);
@@ -482,7 +484,10 @@ impl Genome {
                 self.remove_neuron(rng);
             }
         }
-        self.toggle_sites(rng);
+        match params.connection_toggles {
+            ConnectionToggles::EverySite => self.toggle_sites(rng),
+            ConnectionToggles::OneSite => self.toggle_one_site(rng),
+        }
     }
 
     fn adapt_rates<R: Rng + ?Sized>(&mut self, params: &NetParams, rng: &mut R) {
@@ -596,6 +601,28 @@ impl Genome {
                 };
             }
         }
+    }
+
+    /// With probability `tau`, toggle one uniformly random site (draws: the
+    /// check, then the site, then a new connection's weight).
+    fn toggle_one_site<R: Rng + ?Sized>(&mut self, rng: &mut R) {
+        let sites = self.input_hidden.len() + self.hidden_hidden.len() + self.hidden_output.len();
+        if sites == 0 || rng.gen::<f64>() >= self.rates.tau {
+            return;
+        }
+        let (low, high) = self.kind.weight_range();
+        let k = rng.gen_range(0..sites);
+        let site = self
+            .input_hidden
+            .iter_mut()
+            .chain(&mut self.hidden_hidden)
+            .chain(&mut self.hidden_output)
+            .nth(k)
+            .expect("k < sites");
+        *site = match site {
+            Some(_) => None,
+            None => Some(uniform(low, high, rng)),
+        };
     }
 
     /// The network kind this genome encodes.
@@ -714,6 +741,41 @@ mod tests {
         let s = m.stats();
         assert_eq!((s.hidden, s.connections, s.sites), (1, 5, 5));
         assert_eq!((m.hidden_bias().len(), m.output_bias().len()), (1, 3));
+    }
+
+    #[test]
+    fn connection_toggles_every_site_or_one() {
+        // Rates clamped to 1 and the network held at one hidden neuron: every
+        // mutation toggles each site (every_site) or exactly one (one_site).
+        let toggled = |connection_toggles| {
+            let params = NetParams {
+                rate_min: 1.0,
+                max_hidden: 1,
+                connection_toggles,
+                ..NetParams::default()
+            };
+            let mut rng = rng_from_seed(3);
+            let mut g = Genome::random(GenomeKind::Spiking, 2, 2, &InitSpec::default(), &mut rng);
+            let mut counts = Vec::new();
+            for _ in 0..20 {
+                let before = g.clone();
+                g.mutate(&params, &mut rng);
+                let sites = |g: &Genome| {
+                    let mut v: Vec<bool> = g.input_hidden().iter().map(Option::is_some).collect();
+                    v.extend(g.hidden_hidden().iter().map(Option::is_some));
+                    v.extend(g.hidden_output().iter().map(Option::is_some));
+                    v
+                };
+                let (a, b) = (sites(&before), sites(&g));
+                assert_eq!(a.len(), 6);
+                counts.push(a.iter().zip(&b).filter(|(x, y)| x != y).count());
+            }
+            counts
+        };
+        assert!(toggled(ConnectionToggles::EverySite)
+            .iter()
+            .all(|&n| n == 6));
+        assert!(toggled(ConnectionToggles::OneSite).iter().all(|&n| n == 1));
     }
 
     #[test]

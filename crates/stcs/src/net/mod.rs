@@ -252,6 +252,27 @@ pub enum InputCoding {
     Currents,
 }
 
+/// How the connection operator applies the rate `tau`
+/// (`engine.net.connection_toggles`).
+///
+/// The paper: "Each possible connection site in the network is traversed
+/// and, on satisfaction of tau, either a new connection is added if the site
+/// is vacant, or the pre-existing connection at that site is removed."
+/// Taken per site, one offspring mutation at the paper's final tau of 0.28
+/// removes 28 % of a network's connections, so connectivity drifts to 50 %
+/// within a few generations, while the paper reports 81–86 %.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ConnectionToggles {
+    /// Every site is toggled with probability `tau` (default, the literal
+    /// reading).
+    #[default]
+    EverySite,
+    /// `tau` is checked once per mutation, as `psi` is; when satisfied,
+    /// one uniformly random site is toggled.
+    OneSite,
+}
+
 /// Every constant of the networks and of their mutation, with the paper's
 /// values as defaults (section "Spiking Classifiers" and
 /// "Neuro-evolutionary Algorithm").
@@ -298,6 +319,9 @@ pub struct NetParams {
     /// Spiking: how the inputs reach the hidden layer (default: input
     /// neurons). See [`InputCoding`].
     pub input_coding: InputCoding,
+    /// How the connection operator applies `tau` (default: every site).
+    /// See [`ConnectionToggles`].
+    pub connection_toggles: ConnectionToggles,
 }
 
 impl Default for NetParams {
@@ -318,6 +342,7 @@ impl Default for NetParams {
             action_bits: ACTION_BITS,
             persist_state: true,
             input_coding: InputCoding::Neurons,
+            connection_toggles: ConnectionToggles::EverySite,
         }
     }
 }

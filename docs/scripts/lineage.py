@@ -45,6 +45,9 @@ def report(path, band, deepest):
             acc[3] += hidden * n
             acc[4] += tau * n
     n = total[0]
+    if n == 0:
+        print(f"{path.parent}/{path.name}: empty population")
+        return
     print(
         f"{path.parent}/{path.name}: n={n} generation {total[1] / n:.1f} "
         f"connectivity {total[2] / n:.3f} hidden {total[3] / n:.2f} tau {total[4] / n:.3f}"
@@ -65,6 +68,8 @@ def main():
         i = args.index("--band")
         band = int(args[i + 1])
         del args[i : i + 2]
+    if band < 1:
+        sys.exit("lineage.py: --band must be at least 1")
     for a in args:
         p = Path(a)
         files = sorted(p.glob("repeat-*/population.json")) if p.is_dir() else [p]

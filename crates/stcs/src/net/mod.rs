@@ -259,8 +259,11 @@ pub enum InputCoding {
 /// and, on satisfaction of tau, either a new connection is added if the site
 /// is vacant, or the pre-existing connection at that site is removed."
 /// Taken per site, one offspring mutation at the paper's final tau of 0.28
-/// removes 28 % of a network's connections, so connectivity drifts to 50 %
-/// within a few generations, while the paper reports 81–86 %.
+/// removes 28 % of a network's connections, so without strong selection
+/// connectivity drifts to 50 % within a few generations, while the paper
+/// reports 81–86 % (all its experiments but the robot). `OneSite` does not
+/// close that gap in our screens (52–59 %): the half-connected sites of
+/// added neurons dominate as networks grow.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ConnectionToggles {

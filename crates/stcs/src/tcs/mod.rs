@@ -1064,6 +1064,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// as formed from \[M\]; with `ga_niche = "formed"` the trigger and the
     /// time stamps use it, else `live[which]`, and with `ga_parents =
     /// "formed"` the parents are drawn from it, else from `live[which]`.
+    /// The GA runs only after an update: never when `live[which]` is empty.
     /// Every set in `live` is kept valid across deletions.
     fn run_ga_in(&mut self, which: usize, formed: usize, live: &mut [&mut Vec<usize>]) -> bool {
         let p = self.params.clone();

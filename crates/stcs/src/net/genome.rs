@@ -746,10 +746,12 @@ mod tests {
     #[test]
     fn connection_toggles_every_site_or_one() {
         // Rates clamped to 1 and the network held at one hidden neuron: every
-        // mutation toggles each site (every_site) or exactly one (one_site).
-        let toggled = |connection_toggles| {
+        // mutation toggles each site (every_site) or exactly one (one_site);
+        // clamped to 1e-9, one_site toggles none (seeded: no draw falls below).
+        let toggled = |connection_toggles, rate: f64| {
             let params = NetParams {
-                rate_min: 1.0,
+                rate_min: rate,
+                rate_max: rate,
                 max_hidden: 1,
                 connection_toggles,
                 ..NetParams::default()
@@ -772,10 +774,15 @@ mod tests {
             }
             counts
         };
-        assert!(toggled(ConnectionToggles::EverySite)
+        assert!(toggled(ConnectionToggles::EverySite, 1.0)
             .iter()
             .all(|&n| n == 6));
-        assert!(toggled(ConnectionToggles::OneSite).iter().all(|&n| n == 1));
+        assert!(toggled(ConnectionToggles::OneSite, 1.0)
+            .iter()
+            .all(|&n| n == 1));
+        assert!(toggled(ConnectionToggles::OneSite, 1e-9)
+            .iter()
+            .all(|&n| n == 0));
     }
 
     #[test]

@@ -15,6 +15,11 @@
 //! noise)), 0, 1)` (likewise `y`, and additive with `noise_kind =
 //! "additive"`), the learner sees it exactly, and the goal test applies to
 //! it. The start is not perturbed.
+//! With `goal_on = "observation"` (another reading of the same sentence: the
+//! goal `x + y > 1.9` is judged on the position the agent senses) the trial
+//! ends when the noisy observation's `x + y` exceeds the goal, so near the
+//! goal the noise can end a trial a few steps early, and the average optimum
+//! falls below the noise-free 1.407 macro steps.
 //! With `wall_drop = true` (an extension; the paper does not say what a wall
 //! does to a macro step) a move that a wall blocks forces a drop, as the
 //! robot's bumpers do: the engine forms a new match set at the next step.
@@ -79,6 +84,18 @@ pub enum NoiseOn {
     Position,
 }
 
+/// Which position the goal test judges (`environment.goal_on`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalOn {
+    /// The true position (default).
+    #[default]
+    Position,
+    /// The noisy observation the learner sees after the move. With
+    /// `noise_on = "position"` the two are the same.
+    Observation,
+}
+
 /// Parameters of the continuous grid world. The defaults are the paper's
 /// coarse task (step 0.05); the fine task sets `step = 0.005`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -104,8 +121,12 @@ pub struct GridWorldConfig {
     /// the paper does not describe it, and a macro step pushing into a wall
     /// then lasts until the networks change their minds or `t_drop`.
     pub wall_drop: bool,
-    /// The goal is `x + y > goal` on the true position. Default 1.9 (the
-    /// paper). Allowed `[1, 2)`.
+    /// Which position the goal test judges: `position` (default: the true
+    /// one) or `observation` (the noisy one the learner sees after each
+    /// move).
+    pub goal_on: GoalOn,
+    /// The goal is `x + y > goal`, on the position `goal_on` names. Default
+    /// 1.9 (the paper). Allowed `[1, 2)`.
     pub goal: f64,
     /// Reward on reaching the goal (0 otherwise). Default 1000 (the paper).
     /// Allowed: finite and positive.
@@ -123,6 +144,7 @@ impl Default for GridWorldConfig {
             noise_kind: NoiseKind::Multiplicative,
             noise_on: NoiseOn::Observation,
             wall_drop: false,
+            goal_on: GoalOn::Position,
             goal: 1.9,
             reward: 1000.0,
             static_start: [0.25, 0.25],
@@ -247,18 +269,20 @@ impl GridWorldConfig {
     /// ~1e-12). Otherwise a fixed-seed Monte Carlo of [`min_steps`](Self::min_steps)
     /// over 200 000 starts is used and its standard error reported.
     ///
-    /// With `noise_on = "position"` the noise moves the agent, and no exact
-    /// optimum is known: this returns a fixed-seed Monte Carlo of a policy
-    /// that always moves along its smaller coordinate (North or East; see
-    /// [`greedy_under_position_noise`](Self::greedy_under_position_noise)),
-    /// which bounds the optimum from above.
+    /// With `noise_on = "position"` the noise moves the agent, and with
+    /// `goal_on = "observation"` (and noise) it decides when the goal is
+    /// reached; no exact optimum is known then, and this returns a
+    /// fixed-seed Monte Carlo of a policy that always moves along its
+    /// smaller coordinate (North or East; see
+    /// [`greedy_under_noise`](Self::greedy_under_noise)), which bounds the
+    /// optimum from above.
     ///
     /// # Panics
     /// If `t_drop == 0`.
     pub fn expected_optimum(&self, t_drop: usize) -> (f64, f64, String) {
         assert!(t_drop > 0, "t_drop must be at least 1");
-        if self.noise_on == NoiseOn::Position {
-            return self.greedy_under_position_noise(t_drop);
+        if self.noise_on == NoiseOn::Position || self.noisy_goal() {
+            return self.greedy_under_noise(t_drop);
         }
         let g = self.goal;
         let s = self.step;
@@ -310,16 +334,24 @@ impl GridWorldConfig {
         }
     }
 
+    /// Whether the noise decides when the goal is reached: the goal is
+    /// judged on a noisy observation.
+    fn noisy_goal(&self) -> bool {
+        self.goal_on == GoalOn::Observation
+            && self.noise_on == NoiseOn::Observation
+            && self.noise > 0.0
+    }
+
     /// Mean agent and macro steps (`ceil(T / t_drop)`) of a policy that
     /// moves East when `x <= y` and North otherwise (or along the other
     /// coordinate at its wall), in this world with its noise, over 20 000
     /// fixed-seed starts of the start distribution, with a description. An
-    /// upper bound on the optimum when the noise moves the agent; its
-    /// standard error is reported.
+    /// upper bound on the optimum when the noise moves the agent or decides
+    /// when the goal is reached; its standard error is reported.
     ///
     /// # Panics
     /// If `t_drop == 0` or the config is invalid.
-    pub fn greedy_under_position_noise(&self, t_drop: usize) -> (f64, f64, String) {
+    pub fn greedy_under_noise(&self, t_drop: usize) -> (f64, f64, String) {
         const SAMPLES: usize = 20_000;
         // No trial of this policy gets near it; a guard against a bad config.
         const LIMIT: usize = 1_000_000;
@@ -342,11 +374,15 @@ impl GridWorldConfig {
             }
             t
         });
+        let why = if self.noise_on == NoiseOn::Position {
+            "noise on the position: the noise moves the agent"
+        } else {
+            "goal on the observation: the noise decides when the goal is reached"
+        };
         let method = format!(
-            "Monte Carlo, noise on the position: a policy moving East when x <= y and \
-             North otherwise, at {SAMPLES} fixed-seed starts, an upper bound on the \
-             optimum (the noise moves the agent, so no exact optimum is known); \
-             standard error of the agent-step mean {se:.4}"
+            "Monte Carlo, {why}, so no exact optimum is known: a policy moving East \
+             when x <= y and North otherwise, at {SAMPLES} fixed-seed starts, an upper \
+             bound on the optimum; standard error of the agent-step mean {se:.4}"
         );
         (mean, macro_, method)
     }
@@ -534,8 +570,13 @@ impl Environment for GridWorld {
         }
         self.displace(rng);
         self.observe(rng, obs);
-        let [x, y] = self.position();
-        let done = self.config.in_goal(x + y);
+        let done = match self.config.goal_on {
+            GoalOn::Position => {
+                let [x, y] = self.position();
+                self.config.in_goal(x + y)
+            }
+            GoalOn::Observation => self.config.in_goal(obs[0] + obs[1]),
+        };
         Outcome {
             reward: if done { self.config.reward } else { 0.0 },
             done,
@@ -575,13 +616,18 @@ impl Environment for GridWorld {
         let (agent_steps, macro_steps, method) = self.config.expected_optimum(t_drop);
         let [sx, sy] = self.config.static_start;
         let static_agent = self.config.min_steps(sx, sy) as usize;
+        let bound = if self.config.noisy_goal() {
+            " for the true goal (an upper bound with the goal on the observation)"
+        } else {
+            ""
+        };
         Some(Optimum {
             agent_steps,
             macro_steps,
             static_macro_steps: Some(crate::macro_steps_for(static_agent, t_drop) as f64),
             static_agent_steps: Some(static_agent as f64),
             method: format!(
-                "{method}; static start ({sx}, {sy}): exact minimum; a macro step lasts at \
+                "{method}; static start ({sx}, {sy}): exact minimum{bound}; a macro step lasts at \
                  most t_drop agent steps and may switch action inside [A], so \
                  optimal macro steps = ceil(T / t_drop)"
             ),
@@ -854,6 +900,76 @@ mod tests {
         .expected_optimum(20);
         assert!((noisy.1 - exact.1).abs() < 0.1, "{noisy:?}");
         assert!(noisy.0 > exact.0, "{noisy:?}");
+    }
+
+    /// With the goal judged on the observation, a true position just short
+    /// of the goal ends the trial exactly when the noisy observation's sum
+    /// exceeds the goal; judged on the true position it never does.
+    #[test]
+    fn the_goal_on_the_observation_follows_the_noisy_sum() {
+        let trials = |goal_on| {
+            let mut w = world(GridWorldConfig {
+                goal_on,
+                ..Default::default()
+            });
+            let mut rng = rng_from_seed(13);
+            let mut obs = [0.0; 2];
+            let mut done = 0;
+            for _ in 0..400 {
+                // (0.95, 0.9) North to (0.95, 0.95): x + y = 1.9, not the goal.
+                put(&mut w, 0.95, 0.9);
+                let out = w.step(NORTH, &mut rng, &mut obs);
+                let [x, y] = w.position();
+                assert!((x + y - 1.9).abs() < EXACT_TOL, "{x} + {y}");
+                let observed = obs[0] + obs[1] > 1.9 + EXACT_TOL;
+                assert_eq!(out.done, goal_on == GoalOn::Observation && observed);
+                assert_eq!(out.reward, if out.done { 1000.0 } else { 0.0 });
+                done += usize::from(out.done);
+            }
+            done
+        };
+        assert_eq!(trials(GoalOn::Position), 0);
+        // P(0.95 (e1 + e2) > 0) = 1/2 for e1, e2 ~ U(-0.05, 0.05).
+        let seen = trials(GoalOn::Observation);
+        assert!((150..250).contains(&seen), "{seen} of 400");
+    }
+
+    /// Judged on the observation, the goal comes sooner on average. At step
+    /// 0.005 a trial's last few tens of moves each give the noise a chance,
+    /// and the bound falls well below the exact optimum of the true goal (by
+    /// more than 10 standard errors); at step 0.05 there are only one or
+    /// two such moves and the two stay close. Without noise the reading
+    /// changes nothing and the optimum is the exact one.
+    #[test]
+    fn the_goal_on_the_observation_lowers_the_optimum() {
+        let observed = |step, noise| {
+            GridWorldConfig {
+                step,
+                noise,
+                goal_on: GoalOn::Observation,
+                ..Default::default()
+            }
+            .expected_optimum(if step == 0.05 { 20 } else { 200 })
+        };
+        let fine = GridWorldConfig::fine().expected_optimum(200);
+        let o = observed(0.005, 0.05);
+        assert!(o.2.contains("goal on the observation"), "{o:?}");
+        // Standard errors about 0.6 agent and 0.0035 macro steps.
+        assert!(
+            o.0 < fine.0 - 6.0 && o.1 < fine.1 - 0.02,
+            "{o:?} vs {fine:?}"
+        );
+        let coarse = GridWorldConfig::default().expected_optimum(20);
+        let o = observed(0.05, 0.05);
+        assert!(
+            o.0 <= coarse.0 + 0.2 && (o.1 - coarse.1).abs() < 0.02,
+            "{o:?} vs {coarse:?}"
+        );
+        for (step, exact) in [(0.05, &coarse), (0.005, &fine)] {
+            let quiet = observed(step, 0.0);
+            assert!(quiet.2.starts_with("exact"), "{quiet:?}");
+            assert_eq!(quiet.1, exact.1);
+        }
     }
 
     #[test]

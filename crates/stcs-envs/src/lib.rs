@@ -34,7 +34,7 @@ pub mod grid_world;
 pub mod mountain_car;
 pub mod robot;
 
-pub use grid_world::{GridWorld, GridWorldConfig, NoiseKind, NoiseOn};
+pub use grid_world::{GoalOn, GridWorld, GridWorldConfig, NoiseKind, NoiseOn};
 pub use mountain_car::{MountainCar, MountainCarConfig};
 
 use rand::Rng;

@@ -61,6 +61,7 @@ fn set_with_a_bad_value() {
     // error names the field, not just `environment`.
     bad_set("environment.step=\"far\"", "`environment.step`");
     bad_set("environment.noise_on=\"both\"", "`environment.noise_on`");
+    bad_set("environment.goal_on=\"true\"", "`environment.goal_on`");
     bad_set("environment.nosie=1", "`environment.nosie`");
 }
 

@@ -88,6 +88,24 @@ fn a_closed_stdout_is_not_a_panic() {
 
 /// The grid's noise on the position: `optimal` reports the Monte Carlo bound.
 #[test]
+fn optimal_with_the_goal_on_the_observation_is_a_bound() {
+    let t = tempfile::tempdir().unwrap();
+    let args = ["optimal", "grid-0.005", "--set"];
+    let set = |v: &str| format!("environment.goal_on={v}");
+    let out = ok(
+        t.path(),
+        &[&args[..], &[set("\"observation\"").as_str()]].concat(),
+    );
+    assert!(out.contains("goal on the observation"), "{out}");
+    assert!(out.contains("optimal macro steps: 1.37"), "{out}");
+    let exact = ok(
+        t.path(),
+        &[&args[..], &[set("\"position\"").as_str()]].concat(),
+    );
+    assert!(exact.contains("optimal macro steps: 1.407"), "{exact}");
+}
+
+#[test]
 fn optimal_under_position_noise_is_a_bound() {
     let t = tempfile::tempdir().unwrap();
     let out = ok(

@@ -544,13 +544,22 @@ pub fn prepare(new: Sweep) -> Result<Sweep> {
     let mut merged = if dir.join("sweep.json").exists() {
         let old = open(&dir)?;
         let mut merged = old.clone();
+        let mut grown = Vec::new();
         for (cell, config) in new.meta.cells.iter().zip(&new.configs) {
             match old.meta.cells.iter().position(|c| c.name == cell.name) {
                 Some(i) => {
                     let changed = changed_keys(&old.configs[i], config);
+                    if changed == ["repeats"] && config.repeats > old.configs[i].repeats {
+                        // More seeds: repeat k's seed depends on k alone, so
+                        // the finished repeats stay the first seeds of the
+                        // larger set.
+                        merged.configs[i].repeats = config.repeats;
+                        grown.push(i);
+                        continue;
+                    }
                     if !changed.is_empty() {
                         bail!(
-                            "{} holds cell `{}` with another config (changed: {}); use a new --out, or `stcs sweep resume {}` to continue with the stored configs",
+                            "{} holds cell `{}` with another config (changed: {}); use a new --out, or `stcs sweep resume {}` to continue with the stored configs (only --seeds may grow)",
                             dir.display(),
                             cell.name,
                             changed.join(", "),
@@ -570,6 +579,10 @@ pub fn prepare(new: Sweep) -> Result<Sweep> {
         }
         merged.meta.baseline = new.meta.baseline.clone();
         merged.meta.window = new.meta.window;
+        for &i in &grown {
+            let path = cell_dir(&dir, &merged.meta.cells[i].name).join("config.toml");
+            write_atomic(&path, merged.configs[i].to_toml()?.as_bytes())?;
+        }
         merged
     } else {
         if dir.exists() && std::fs::read_dir(&dir).map(|mut d| d.next().is_some())? {

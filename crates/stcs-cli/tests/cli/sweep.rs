@@ -235,6 +235,32 @@ fn interrupted_sweeps_resume_bit_identical_whatever_the_threads() {
         &grid_args("c", &["--set", "engine.beta=0.3"]),
         "engine.beta",
     );
+    // Two seeds, then the same command with three: the third seed is added,
+    // and the sweep equals one run with three from the start.
+    let two: Vec<&str> = grid_args("d", &["--threads", "2"])
+        .into_iter()
+        .map(|a| if a == "3" { "2" } else { a })
+        .collect();
+    ok(t.path(), &two);
+    let first = t
+        .path()
+        .join(format!("d/cells/{}/repeat-0/result.json", CELLS[0]));
+    let stamp = std::fs::metadata(&first).unwrap().modified().unwrap();
+    assert!(!t
+        .path()
+        .join(format!("d/cells/{}/repeat-2", CELLS[0]))
+        .exists());
+    ok(t.path(), &grid_args("d", &["--threads", "2"]));
+    assert_eq!(
+        std::fs::metadata(&first).unwrap().modified().unwrap(),
+        stamp
+    );
+    same_sweep(t.path(), "a", "d");
+    assert!(
+        read(&t.path().join(format!("d/cells/{}/config.toml", CELLS[0]))).contains("repeats = 3")
+    );
+    // Fewer seeds than it holds are refused.
+    fails(t.path(), &two, "only --seeds may grow");
 }
 
 #[test]

@@ -81,6 +81,9 @@ pub struct Sweep {
     pub meta: SweepMeta,
     /// One validated config per cell, in `meta.cells` order.
     pub configs: Vec<Config>,
+    /// Whether the request named its seeds (`--seeds`, or `seeds` in the
+    /// cells file): only then may a rerun add seeds to a stored cell.
+    pub seeds_named: bool,
 }
 
 /// What the command line asks of a new (or continued) sweep.
@@ -459,6 +462,7 @@ pub fn plan(req: &Request) -> Result<Sweep> {
             window: req.window,
         },
         configs,
+        seeds_named: req.seeds.is_some(),
     })
 }
 
@@ -525,13 +529,16 @@ pub fn open(dir: &Path) -> Result<Sweep> {
         dir: dir.to_path_buf(),
         meta,
         configs,
+        seeds_named: false,
     })
 }
 
 /// Create the sweep directory, or check that an existing one holds the same
 /// cells: a cell of the same name must have the same config (else an error
 /// naming the changed keys); new cells are added after the existing ones,
-/// and existing cells the request does not name are kept. The baseline and
+/// and existing cells the request does not name are kept. The one change
+/// allowed is a larger number of seeds, when the request names it
+/// ([`Sweep::seeds_named`]): the new seeds are added. The baseline and
 /// window of the request replace the stored ones. Returns the merged sweep.
 pub fn prepare(new: Sweep) -> Result<Sweep> {
     let dir = new.dir.clone();
@@ -549,7 +556,10 @@ pub fn prepare(new: Sweep) -> Result<Sweep> {
             match old.meta.cells.iter().position(|c| c.name == cell.name) {
                 Some(i) => {
                     let changed = changed_keys(&old.configs[i], config);
-                    if changed == ["repeats"] && config.repeats > old.configs[i].repeats {
+                    if new.seeds_named
+                        && changed == ["repeats"]
+                        && config.repeats > old.configs[i].repeats
+                    {
                         // More seeds: repeat k's seed depends on k alone, so
                         // the finished repeats stay the first seeds of the
                         // larger set.
@@ -559,7 +569,7 @@ pub fn prepare(new: Sweep) -> Result<Sweep> {
                     }
                     if !changed.is_empty() {
                         bail!(
-                            "{} holds cell `{}` with another config (changed: {}); use a new --out, or `stcs sweep resume {}` to continue with the stored configs (only --seeds may grow)",
+                            "{} holds cell `{}` with another config (changed: {}); use a new --out, or `stcs sweep resume {}` to continue with the stored configs (a larger --seeds may add seeds)",
                             dir.display(),
                             cell.name,
                             changed.join(", "),

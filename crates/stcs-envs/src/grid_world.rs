@@ -4,8 +4,8 @@
 //! The agent lives in `[0, 1]^2` and moves a fixed `step` North (y+), East
 //! (x+), South (y-) or West (x-); a move that would leave the square stops at
 //! the wall (the coordinate is clamped; the move still counts). The trial ends
-//! with reward 1000 when the *true* position satisfies `x + y > 1.9`. The
-//! learner sees `x_obs = clamp(x * (1 + U(-noise, noise)), 0, 1)` (likewise
+//! with reward 1000 when the *true* position satisfies `x + y > 1.9` (by
+//! default; see `goal_on` below). The learner sees `x_obs = clamp(x * (1 + U(-noise, noise)), 0, 1)` (likewise
 //! `y`), drawn afresh every step; the noise never touches the true position.
 //! With `noise_kind = "additive"` it sees `clamp(x + U(-noise, noise), 0, 1)`
 //! instead, so that a wall or corner is not observed without noise.
@@ -18,8 +18,9 @@
 //! With `goal_on = "observation"` (another reading of the same sentence: the
 //! goal `x + y > 1.9` is judged on the position the agent senses) the trial
 //! ends when the noisy observation's `x + y` exceeds the goal, so near the
-//! goal the noise can end a trial a few steps early, and the average optimum
-//! falls below the noise-free 1.407 macro steps.
+//! goal the noise can end a trial a few steps early or late (earlier on
+//! average), and the average optimum falls below the noise-free 1.407 macro
+//! steps.
 //! With `wall_drop = true` (an extension; the paper does not say what a wall
 //! does to a macro step) a move that a wall blocks forces a drop, as the
 //! robot's bumpers do: the engine forms a new match set at the next step.
@@ -203,7 +204,8 @@ impl GridWorldConfig {
         Ok(())
     }
 
-    /// The goal test on the true coordinate sum, with [`EXACT_TOL`].
+    /// The goal test on a coordinate sum (the true one, or the observed one
+    /// with `goal_on = "observation"`), with [`EXACT_TOL`].
     #[inline]
     fn in_goal(&self, sum: f64) -> bool {
         sum > self.goal + EXACT_TOL
@@ -617,7 +619,7 @@ impl Environment for GridWorld {
         let [sx, sy] = self.config.static_start;
         let static_agent = self.config.min_steps(sx, sy) as usize;
         let bound = if self.config.noisy_goal() {
-            " for the true goal (an upper bound with the goal on the observation)"
+            " for the true goal (with the goal on the observation a trial's count varies around it)"
         } else {
             ""
         };

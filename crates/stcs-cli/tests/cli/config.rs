@@ -86,7 +86,8 @@ fn a_closed_stdout_is_not_a_panic() {
     assert!(!err.contains("panicked"), "{err}");
 }
 
-/// The grid's noise on the position: `optimal` reports the Monte Carlo bound.
+/// The grid's goal judged on the observation: `optimal` reports the Monte
+/// Carlo bound, below the true goal's exact optimum.
 #[test]
 fn optimal_with_the_goal_on_the_observation_is_a_bound() {
     let t = tempfile::tempdir().unwrap();
@@ -105,6 +106,7 @@ fn optimal_with_the_goal_on_the_observation_is_a_bound() {
     assert!(exact.contains("optimal macro steps: 1.407"), "{exact}");
 }
 
+/// The grid's noise on the position: `optimal` reports the Monte Carlo bound.
 #[test]
 fn optimal_under_position_noise_is_a_bound() {
     let t = tempfile::tempdir().unwrap();

@@ -260,7 +260,19 @@ fn interrupted_sweeps_resume_bit_identical_whatever_the_threads() {
         read(&t.path().join(format!("d/cells/{}/config.toml", CELLS[0]))).contains("repeats = 3")
     );
     // Fewer seeds than it holds are refused.
-    fails(t.path(), &two, "only --seeds may grow");
+    fails(t.path(), &two, "changed: repeats");
+    // A rerun that does not name its seeds does not grow a sweep to the
+    // preset's repeats (smoke: 2) either.
+    let with_seeds = |seeds: Option<&'static str>| {
+        let mut a = vec!["sweep", "smoke", "--quiet", "--trials", "50", "--out", "e"];
+        if let Some(n) = seeds {
+            a.extend_from_slice(&["--seeds", n]);
+        }
+        a
+    };
+    ok(t.path(), &with_seeds(Some("1")));
+    fails(t.path(), &with_seeds(None), "changed: repeats");
+    ok(t.path(), &with_seeds(Some("2")));
 }
 
 #[test]

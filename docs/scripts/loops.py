@@ -29,6 +29,9 @@ def main():
         highs, counts, finals, hidden = [], [], [], []
         for rows in metrics(cell):
             late = [float(r["exploit_macro_steps"]) for r in rows if int(r["trial"]) > after]
+            if not late:
+                last = rows[-1]["trial"] if rows else 0
+                sys.exit(f"{cell}: a repeat ends at trial {last}, not after trial {after}: pass a smaller --after")
             highs.append(max(late))
             counts.append(sum(v > above for v in late))
             finals.append(float(rows[-1]["exploit_macro_steps"]))

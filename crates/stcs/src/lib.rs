@@ -32,5 +32,6 @@ pub mod env;
 pub mod experiment;
 pub mod lcs;
 pub mod net;
+mod prefetch;
 pub mod rng;
 pub mod tcs;

@@ -22,6 +22,7 @@ use crate::lcs::{
     PredictionUpdate, RewardTime, TDropTimer,
 };
 use crate::net::Network;
+use crate::prefetch::{prefetch, Ahead, Stage, MIN_ITEMS};
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
 use rayon::prelude::*;
@@ -923,12 +924,22 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [PaEntry]) -> Option<f64> {
         pa.fill(PaEntry::default());
         let cls = self.pop.classifiers();
-        for &i in m {
-            let c = &cls[i];
+        let mut add = |c: &Classifier<N>| {
             let e = &mut pa[c.act.expect("members of [M] match")];
             e.fp += c.fitness * c.prediction(s, self.params.x0);
             e.f += c.fitness;
             e.advocated = true;
+        };
+        if cls.len() >= MIN_ITEMS {
+            let mut members = Ahead::<_, true>::new(m.iter().copied());
+            while let Some(i) = members.next(|j, stage| match stage {
+                Stage::Far => prefetch(std::slice::from_ref(&cls[j])),
+                Stage::Near => prefetch(&cls[j].weights),
+            }) {
+                add(&cls[i]);
+            }
+        } else {
+            m.iter().for_each(|&i| add(&cls[i]));
         }
         pa.iter()
             .filter_map(PaEntry::value)

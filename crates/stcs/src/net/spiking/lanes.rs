@@ -30,6 +30,7 @@
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, InputCoding, NetParams, Network};
+use crate::prefetch::{prefetch, Ahead, Stage, MIN_ITEMS};
 
 /// Networks per kernel call.
 pub(super) const LANES: usize = 4;
@@ -91,6 +92,24 @@ fn activate_some_with<T>(
     input: &[f64],
     params: &NetParams,
     net: impl Fn(&mut T) -> &mut Spiking,
+    done: impl FnMut(&mut T, Activation),
+) {
+    if items.len() >= MIN_ITEMS {
+        queue_and_run::<T, true>(isa, items, which, input, params, net, done);
+    } else {
+        queue_and_run::<T, false>(isa, items, which, input, params, net, done);
+    }
+}
+
+/// [`activate_some_with`], prefetching each item's memory before its turn
+/// if `PREFETCH` (see [`crate::prefetch`]).
+fn queue_and_run<T, const PREFETCH: bool>(
+    isa: Isa,
+    items: &mut [T],
+    which: impl Iterator<Item = usize>,
+    input: &[f64],
+    params: &NetParams,
+    net: impl Fn(&mut T) -> &mut Spiking,
     mut done: impl FnMut(&mut T, Activation),
 ) {
     let one = |item: &mut T, done: &mut _| single(item, input, params, &net, done);
@@ -108,7 +127,13 @@ fn activate_some_with<T>(
     let currents = params.input_coding == InputCoding::Currents;
     let mut queues = [[0usize; LANES]; MAX_HIDDEN];
     let mut lens = [0usize; MAX_HIDDEN];
-    for i in which {
+    // Each item's memory, then its network's buffer (whose address that
+    // memory holds), is asked for some items before its turn.
+    let mut which = Ahead::<_, PREFETCH>::new(which);
+    while let Some(i) = which.next(|j, stage| match stage {
+        Stage::Far => prefetch(std::slice::from_ref(&items[j])),
+        Stage::Near => prefetch(&net(&mut items[j]).buf),
+    }) {
         let n = net(&mut items[i]);
         if !params.persist_state {
             // As `activate` does: every activation starts from rest.
@@ -907,6 +932,71 @@ mod tests {
                     .collect();
                 assert_eq!(got[k], want, "net {k}");
                 assert_eq!(state_bits(n), state_bits(a), "net {k} state");
+            }
+        }
+    }
+
+    /// The loop that prefetches (taken for populations of
+    /// [`MIN_ITEMS`] and more) gives the outputs, in the order, and the
+    /// states of the loop that does not, on a set given out of order with
+    /// one index twice and on a whole population.
+    #[test]
+    fn prefetching_changes_nothing() {
+        let mut rng = rng_from_seed(0xfe7c);
+        let p = NetParams {
+            input_coding: InputCoding::Currents,
+            ..NetParams::default()
+        };
+        let nets: Vec<Spiking> = (0..150)
+            .map(|k| {
+                let init = InitSpec {
+                    hidden: [1, 2, 3, 8, 17, 5][k % 6],
+                    connection_prob: 0.7,
+                };
+                Spiking::random(2, &init, &p, &mut rng)
+            })
+            .collect();
+        let mut set: Vec<usize> = (0..150).rev().step_by(3).collect();
+        set.push(9);
+        let mut copies = [nets.clone(), nets];
+        for call in 0..6 {
+            let x = test_input(&mut rng, 2, call % 3 == 2);
+            let which: Vec<usize> = if call % 2 == 0 {
+                set.clone()
+            } else {
+                (0..150).collect()
+            };
+            let mut got = [Vec::new(), Vec::new()];
+            for (prefetch, (nets, got)) in copies.iter_mut().zip(&mut got).enumerate() {
+                let mut tagged: Vec<(usize, &mut Spiking)> = nets.iter_mut().enumerate().collect();
+                let done = |t: &mut (usize, &mut Spiking), a| got.push((t.0, a));
+                let which = which.iter().copied();
+                if prefetch == 1 {
+                    queue_and_run::<_, true>(
+                        Isa::detect(),
+                        &mut tagged,
+                        which,
+                        &x,
+                        &p,
+                        |t| &mut *t.1,
+                        done,
+                    );
+                } else {
+                    queue_and_run::<_, false>(
+                        Isa::detect(),
+                        &mut tagged,
+                        which,
+                        &x,
+                        &p,
+                        |t| &mut *t.1,
+                        done,
+                    );
+                }
+            }
+            assert_eq!(got[0].len(), which.len());
+            assert_eq!(got[0], got[1], "call {call}");
+            for (a, b) in copies[0].iter().zip(&copies[1]) {
+                assert_eq!(state_bits(a), state_bits(b), "call {call}");
             }
         }
     }

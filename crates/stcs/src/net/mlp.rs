@@ -2,6 +2,7 @@
 
 use super::genome::{GenomeError, GenomeKind, MAX_OUTPUTS, OUTPUTS};
 use super::*;
+use crate::prefetch::{prefetch, Ahead, Stage, MIN_ITEMS};
 
 /// A stateless feed-forward MLP classifier (paper, Experiment 2: "MLP TCS").
 ///
@@ -184,13 +185,125 @@ impl Network for Mlp {
         Activation::from_bits(bits, above(*dont_match))
     }
 
+    /// One at a time, as the default does, asking the CPU for each
+    /// network's weights some networks ahead of their use in a population
+    /// of 2048 or more (a hint, which changes no result).
+    fn activate_all<T>(
+        items: &mut [T],
+        input: &[f64],
+        params: &NetParams,
+        net: impl Fn(&mut T) -> &mut Self,
+        done: impl FnMut(&mut T, Activation),
+    ) {
+        let n = items.len();
+        activate_each(items, 0..n, input, params, net, done);
+    }
+
+    /// As [`activate_all`](Self::activate_all), over `set`.
+    fn activate_set<T>(
+        items: &mut [T],
+        set: &[usize],
+        input: &[f64],
+        params: &NetParams,
+        net: impl Fn(&mut T) -> &mut Self,
+        done: impl FnMut(&mut T, Activation),
+    ) {
+        activate_each(items, set.iter().copied(), input, params, net, done);
+    }
+
     genome_network_methods!(GenomeKind::Mlp);
+}
+
+/// The items of `items` at the indices `which`, activated in that order,
+/// with prefetching from [`MIN_ITEMS`] items on.
+fn activate_each<T>(
+    items: &mut [T],
+    which: impl Iterator<Item = usize>,
+    input: &[f64],
+    params: &NetParams,
+    net: impl Fn(&mut T) -> &mut Mlp,
+    done: impl FnMut(&mut T, Activation),
+) {
+    if items.len() >= MIN_ITEMS {
+        activate_ahead::<T, true>(items, which, input, params, net, done);
+    } else {
+        activate_ahead::<T, false>(items, which, input, params, net, done);
+    }
+}
+
+/// [`activate_each`], prefetching if `PREFETCH`: each item's memory, then
+/// its network's three weight vectors.
+fn activate_ahead<T, const PREFETCH: bool>(
+    items: &mut [T],
+    which: impl Iterator<Item = usize>,
+    input: &[f64],
+    params: &NetParams,
+    net: impl Fn(&mut T) -> &mut Mlp,
+    mut done: impl FnMut(&mut T, Activation),
+) {
+    let mut which = Ahead::<_, PREFETCH>::new(which);
+    while let Some(i) = which.next(|j, stage| match stage {
+        Stage::Far => prefetch(std::slice::from_ref(&items[j])),
+        Stage::Near => {
+            let n = net(&mut items[j]);
+            prefetch(&n.w_hidden);
+            prefetch(&n.b_hidden);
+            prefetch(&n.w_out);
+        }
+    }) {
+        let item = &mut items[i];
+        let a = net(item).activate(input, params);
+        done(item, a);
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::rng::rng_from_seed;
+
+    /// The loop that prefetches (taken for populations of [`MIN_ITEMS`]
+    /// and more) gives the activations of the one that does not, in the
+    /// same order, on a set out of order with one index twice.
+    #[test]
+    fn prefetching_changes_nothing() {
+        let mut rng = rng_from_seed(0x3f1);
+        let p = NetParams::default();
+        let mut nets: Vec<Mlp> = (0..90)
+            .map(|k| {
+                let init = InitSpec {
+                    hidden: 1 + k % 9,
+                    connection_prob: 0.7,
+                };
+                Mlp::random(2, &init, &p, &mut rng)
+            })
+            .collect();
+        let mut set: Vec<usize> = (0..90).rev().step_by(2).collect();
+        set.push(7);
+        for x in [[0.1, 0.9], [0.5, 0.5], [0.97, 0.02]] {
+            let mut got = [Vec::new(), Vec::new()];
+            let mut tagged: Vec<(usize, &mut Mlp)> = nets.iter_mut().enumerate().collect();
+            let which = || set.iter().copied();
+            activate_ahead::<_, false>(
+                &mut tagged,
+                which(),
+                &x,
+                &p,
+                |t| &mut *t.1,
+                |t, a| got[0].push((t.0, a)),
+            );
+            activate_ahead::<_, true>(
+                &mut tagged,
+                which(),
+                &x,
+                &p,
+                |t| &mut *t.1,
+                |t, a| got[1].push((t.0, a)),
+            );
+            assert_eq!(got[0].len(), set.len());
+            assert_eq!(got[0], got[1]);
+        }
+    }
 
     /// The shortcut gives the sigmoid's own answer everywhere: near the cut
     /// at 1e-6 on both sides, at zeros, infinities and NaN, and on a

@@ -60,6 +60,23 @@ pub(crate) enum Stage {
     Near,
 }
 
+/// [`prefetch`] for the line that holds `x`: for the fields a loop reads
+/// out of a large struct, rather than all its lines.
+#[inline(always)]
+pub(crate) fn prefetch_ref<T>(x: &T) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        // SAFETY: as in `prefetch`.
+        #[allow(unsafe_code)]
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(std::ptr::from_ref(x).cast())
+        };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = x;
+}
+
 /// The indices of an iterator, in their order, read up to [`AHEAD`] ahead
 /// of their use. [`next`](Ahead::next) names each index twice before it
 /// returns it, at each [`Stage`]. Off (`ON = false`) it names nothing and
@@ -186,5 +203,6 @@ mod tests {
         prefetch::<f64>(&[]);
         prefetch(&[1.0f64; 33][3..]);
         prefetch(std::slice::from_ref(&(1u8, 2u64)));
+        prefetch_ref(&[0u8; 300]);
     }
 }

@@ -2,7 +2,7 @@
 
 use super::genome::{GenomeError, GenomeKind, MAX_OUTPUTS, OUTPUTS};
 use super::*;
-use crate::prefetch::{prefetch, Ahead, Stage, MIN_ITEMS};
+use crate::prefetch::{prefetch, prefetch_ref, Ahead, Stage, MIN_ITEMS};
 
 /// A stateless feed-forward MLP classifier (paper, Experiment 2: "MLP TCS").
 ///
@@ -231,8 +231,8 @@ fn activate_each<T>(
     }
 }
 
-/// [`activate_each`], prefetching if `PREFETCH`: each item's memory, then
-/// its network's three weight vectors.
+/// [`activate_each`], prefetching if `PREFETCH`: each network's vector
+/// headers, then the three weight vectors.
 fn activate_ahead<T, const PREFETCH: bool>(
     items: &mut [T],
     which: impl Iterator<Item = usize>,
@@ -243,7 +243,11 @@ fn activate_ahead<T, const PREFETCH: bool>(
 ) {
     let mut which = Ahead::<_, PREFETCH>::new(which);
     while let Some(i) = which.next(|j, stage| match stage {
-        Stage::Far => prefetch(std::slice::from_ref(&items[j])),
+        Stage::Far => {
+            let n = net(&mut items[j]);
+            prefetch_ref(&n.w_hidden);
+            prefetch_ref(&n.w_out);
+        }
         Stage::Near => {
             let n = net(&mut items[j]);
             prefetch(&n.w_hidden);

@@ -22,7 +22,7 @@ use crate::lcs::{
     PredictionUpdate, RewardTime, TDropTimer,
 };
 use crate::net::Network;
-use crate::prefetch::{prefetch, Ahead, Stage, MIN_ITEMS};
+use crate::prefetch::{prefetch, prefetch_ref, Ahead, Stage, MIN_ITEMS};
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
 use rayon::prelude::*;
@@ -933,7 +933,12 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         if cls.len() >= MIN_ITEMS {
             let mut members = Ahead::<_, true>::new(m.iter().copied());
             while let Some(i) = members.next(|j, stage| match stage {
-                Stage::Far => prefetch(std::slice::from_ref(&cls[j])),
+                Stage::Far => {
+                    // The fields `add` reads, not the whole classifier.
+                    prefetch_ref(&cls[j].act);
+                    prefetch_ref(&cls[j].fitness);
+                    prefetch_ref(&cls[j].weights);
+                }
                 Stage::Near => prefetch(&cls[j].weights),
             }) {
                 add(&cls[i]);

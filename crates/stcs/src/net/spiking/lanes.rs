@@ -30,7 +30,7 @@
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, InputCoding, NetParams, Network};
-use crate::prefetch::{prefetch, Ahead, Stage, MIN_ITEMS};
+use crate::prefetch::{prefetch, prefetch_ref, Ahead, Stage, MIN_ITEMS};
 
 /// Networks per kernel call.
 pub(super) const LANES: usize = 4;
@@ -127,11 +127,16 @@ fn queue_and_run<T, const PREFETCH: bool>(
     let currents = params.input_coding == InputCoding::Currents;
     let mut queues = [[0usize; LANES]; MAX_HIDDEN];
     let mut lens = [0usize; MAX_HIDDEN];
-    // Each item's memory, then its network's buffer (whose address that
-    // memory holds), is asked for some items before its turn.
+    // Each network's sizes and buffer address, then its buffer, are asked
+    // for some items before its turn.
     let mut which = Ahead::<_, PREFETCH>::new(which);
     while let Some(i) = which.next(|j, stage| match stage {
-        Stage::Far => prefetch(std::slice::from_ref(&items[j])),
+        Stage::Far => {
+            // The fields read here, not the whole item.
+            let n = net(&mut items[j]);
+            prefetch_ref(&n.h);
+            prefetch_ref(&n.buf);
+        }
         Stage::Near => prefetch(&net(&mut items[j]).buf),
     }) {
         let n = net(&mut items[i]);

@@ -16,19 +16,21 @@ use crate::prefetch::{prefetch, prefetch_ref, Ahead, Stage, MIN_ITEMS};
 pub struct Mlp {
     genome: Genome,
     n_in: usize,
-    /// Effective input weights, one row of `n_in` per hidden neuron, `0` for
-    /// an empty site.
-    w_hidden: Vec<f64>,
-    /// Hidden biases.
-    b_hidden: Vec<f64>,
-    /// Effective hidden weights, one row of `h` per output.
-    w_out: Vec<f64>,
+    /// Hidden neurons.
+    h: usize,
+    /// The weights and the hidden layer's scratch in one block, in this
+    /// order: the effective input weights, one row of
+    /// `max(n_in, 1)` per hidden neuron (`0` for an empty site), the
+    /// hidden biases (`h`), the effective hidden weights, one row of `h`
+    /// per output, and the hidden activations of the current input (`h`).
+    /// \[M\] and \[A\] read every network once per agent step, and one
+    /// block is fewer cache lines and pointers to follow than a vector per
+    /// part.
+    buf: Box<[f64]>,
     /// Output biases, the first `n_out` used.
     b_out: [f64; MAX_OUTPUTS],
     /// Output neurons (the action bits and "don't match"; the paper: 3).
     n_out: usize,
-    /// Scratch: hidden activations of the current input.
-    act: Vec<f64>,
     /// Scratch: output activations of the current input, the first `n_out` used.
     y: [f64; MAX_OUTPUTS],
 }
@@ -109,22 +111,24 @@ impl Mlp {
     }
 
     /// The output neurons' summed inputs `z_o` (before the sigmoid) for
-    /// `input`, the hidden activations left in `act`.
+    /// `input`, the hidden activations left in the scratch.
     fn output_sums(&mut self, input: &[f64]) -> &mut [f64] {
         assert_eq!(input.len(), self.n_in, "input length");
-        let n_in = self.n_in;
-        for ((row, b), a) in self
-            .w_hidden
+        let (n_in, h, n_out) = (self.n_in, self.h, self.n_out);
+        // The parts of `buf`, in its order.
+        let (w_hidden, rest) = self.buf.split_at_mut(h * n_in.max(1));
+        let (b_hidden, rest) = rest.split_at_mut(h);
+        let (w_out, act) = rest.split_at_mut(n_out * h);
+        for ((row, b), a) in w_hidden
             .chunks_exact(n_in.max(1))
-            .zip(&self.b_hidden)
-            .zip(&mut self.act)
+            .zip(&*b_hidden)
+            .zip(&mut *act)
         {
             *a = sigmoid(b + dot(row, input));
         }
-        let h = self.act.len();
-        let y = &mut self.y[..self.n_out];
-        for ((row, b), y) in self.w_out.chunks_exact(h).zip(&self.b_out).zip(&mut *y) {
-            *y = b + dot(row, &self.act);
+        let y = &mut self.y[..n_out];
+        for ((row, b), y) in w_out.chunks_exact(h).zip(&self.b_out).zip(&mut *y) {
+            *y = b + dot(row, act);
         }
         y
     }
@@ -132,26 +136,27 @@ impl Mlp {
     fn build(genome: Genome) -> Self {
         let n_in = genome.n_in();
         let h = genome.hidden();
+        let n_out = genome.outputs();
         let w = |s: &Option<f64>| s.unwrap_or(0.0);
-        let mut w_hidden: Vec<f64> = genome.input_hidden().iter().map(w).collect();
+        let mut buf = Vec::with_capacity(h * (n_in.max(1) + 2 + n_out));
         if n_in == 0 {
             // One zero "row" per neuron, so the row iterator still yields h rows.
-            w_hidden = vec![0.0; h];
+            buf.resize(h, 0.0);
+        } else {
+            buf.extend(genome.input_hidden().iter().map(w));
         }
-        let w_out = genome.hidden_output().iter().map(w).collect();
-        let b_hidden = genome.hidden_bias().to_vec();
-        let n_out = genome.outputs();
+        buf.extend_from_slice(genome.hidden_bias());
+        buf.extend(genome.hidden_output().iter().map(w));
+        buf.resize(buf.len() + h, 0.0);
         let mut b_out = [0.0; MAX_OUTPUTS];
         b_out[..n_out].copy_from_slice(genome.output_bias());
         Mlp {
             genome,
             n_in,
-            w_hidden,
-            b_hidden,
-            w_out,
+            h,
+            buf: buf.into_boxed_slice(),
             b_out,
             n_out,
-            act: vec![0.0; h],
             y: [0.0; MAX_OUTPUTS],
         }
     }
@@ -231,8 +236,8 @@ fn activate_each<T>(
     }
 }
 
-/// [`activate_each`], prefetching if `PREFETCH`: each network's vector
-/// headers, then the three weight vectors.
+/// [`activate_each`], prefetching if `PREFETCH`: each network's buffer
+/// address, then its buffer.
 fn activate_ahead<T, const PREFETCH: bool>(
     items: &mut [T],
     which: impl Iterator<Item = usize>,
@@ -243,17 +248,8 @@ fn activate_ahead<T, const PREFETCH: bool>(
 ) {
     let mut which = Ahead::<_, PREFETCH>::new(which);
     while let Some(i) = which.next(|j, stage| match stage {
-        Stage::Far => {
-            let n = net(&mut items[j]);
-            prefetch_ref(&n.w_hidden);
-            prefetch_ref(&n.w_out);
-        }
-        Stage::Near => {
-            let n = net(&mut items[j]);
-            prefetch(&n.w_hidden);
-            prefetch(&n.b_hidden);
-            prefetch(&n.w_out);
-        }
+        Stage::Far => prefetch_ref(&net(&mut items[j]).buf),
+        Stage::Near => prefetch(&net(&mut items[j]).buf),
     }) {
         let item = &mut items[i];
         let a = net(item).activate(input, params);

@@ -20,8 +20,9 @@ const AHEAD: usize = 16;
 /// on). Below
 /// it the population fits the second-level cache (a
 /// spiking classifier and its buffer take 0.6–1.3 KB), and the hints only
-/// cost instructions: \[M\] at N = 1000 was 10 % slower with them, at
-/// N = 20000 7–12 % faster (docs/PERFORMANCE.md, follow-up 9).
+/// cost instructions: \[M\] at N = 1000 was 5–10 % slower with them
+/// (docs/PERFORMANCE.md, follow-up 9). It counts macroclassifiers, the
+/// length of the population's vector, not N.
 pub(crate) const MIN_ITEMS: usize = 2048;
 
 /// Asks the CPU to start loading `items`' memory into its first-level
@@ -31,6 +32,9 @@ pub(crate) fn prefetch<T>(items: &[T]) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        if items.is_empty() {
+            return;
+        }
         // One hint per cache line that `items` touches, from the line its
         // first byte lies on.
         let start = items.as_ptr().cast::<i8>();
@@ -52,7 +56,7 @@ pub(crate) fn prefetch<T>(items: &[T]) {
 /// The two times [`Ahead::next`] names an index before its turn.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub(crate) enum Stage {
-    /// As it is read, [`AHEAD`] turns ahead (or fewer at the start): time
+    /// As it is read, [`AHEAD`] - 1 turns ahead (fewer at the start): time
     /// to ask for the item's own memory.
     Far,
     /// As it comes within [`AHEAD`] / 2 turns: time to ask for the memory

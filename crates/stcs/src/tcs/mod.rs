@@ -201,9 +201,39 @@ enum CycleEnd {
     },
 }
 
+/// The prediction array's sums over the members `m` of `cls` in state
+/// `s`, in the order of `m`, into `pa` (cleared first); with `PREFETCH`,
+/// each member's fields and then its prediction weights are asked for
+/// some members ahead (see [`crate::prefetch`]).
+fn pa_sums<N: Network, const PREFETCH: bool>(
+    cls: &[Classifier<N>],
+    m: &[usize],
+    s: &[f64],
+    x0: f64,
+    pa: &mut [PaEntry],
+) {
+    pa.fill(PaEntry::default());
+    let mut members = Ahead::<_, PREFETCH>::new(m.iter().copied());
+    while let Some(i) = members.next(|j, stage| match stage {
+        Stage::Far => {
+            // The fields read below, not the whole classifier.
+            prefetch_ref(&cls[j].act);
+            prefetch_ref(&cls[j].fitness);
+            prefetch_ref(&cls[j].weights);
+        }
+        Stage::Near => prefetch(&cls[j].weights),
+    }) {
+        let c = &cls[i];
+        let e = &mut pa[c.act.expect("members of [M] match")];
+        e.fp += c.fitness * c.prediction(s, x0);
+        e.f += c.fitness;
+        e.advocated = true;
+    }
+}
+
 /// One prediction-array entry: the fitness-weighted sums over the action's
 /// advocates in \[M\].
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 struct PaEntry {
     /// Sum of `F p(s)`.
     fp: f64,
@@ -922,29 +952,11 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// disagree; every member matches) into `pa` (one entry per action);
     /// returns the best value, if any action is advocated.
     fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [PaEntry]) -> Option<f64> {
-        pa.fill(PaEntry::default());
         let cls = self.pop.classifiers();
-        let mut add = |c: &Classifier<N>| {
-            let e = &mut pa[c.act.expect("members of [M] match")];
-            e.fp += c.fitness * c.prediction(s, self.params.x0);
-            e.f += c.fitness;
-            e.advocated = true;
-        };
         if cls.len() >= MIN_ITEMS {
-            let mut members = Ahead::<_, true>::new(m.iter().copied());
-            while let Some(i) = members.next(|j, stage| match stage {
-                Stage::Far => {
-                    // The fields `add` reads, not the whole classifier.
-                    prefetch_ref(&cls[j].act);
-                    prefetch_ref(&cls[j].fitness);
-                    prefetch_ref(&cls[j].weights);
-                }
-                Stage::Near => prefetch(&cls[j].weights),
-            }) {
-                add(&cls[i]);
-            }
+            pa_sums::<N, true>(cls, m, s, self.params.x0, pa);
         } else {
-            m.iter().for_each(|&i| add(&cls[i]));
+            pa_sums::<N, false>(cls, m, s, self.params.x0, pa);
         }
         pa.iter()
             .filter_map(PaEntry::value)

@@ -757,3 +757,33 @@ fn the_gradient_update_scales_each_step_by_relative_fitness() {
     assert!(close(grad[0], 0.75 * nlms[0]), "{grad:?} {nlms:?}");
     assert!(close(grad[1], 0.25 * nlms[1]), "{grad:?} {nlms:?}");
 }
+
+/// The prediction array's sums with prefetching (populations of
+/// `prefetch::MIN_ITEMS` and more) equal those without, bit for bit, on a
+/// set given out of order with one member twice.
+#[test]
+fn prediction_array_sums_do_not_depend_on_prefetching() {
+    use crate::net::{InitSpec, Mlp, NetParams};
+    let mut rng = rng_from_seed(0xa11);
+    let p = NetParams::default();
+    let cls: Vec<Classifier<Mlp>> = (0..200)
+        .map(|k| {
+            let net = Mlp::random(2, &InitSpec::default(), &p, &mut rng);
+            let mut c = Classifier::new(net, 2, 0.0, rng.gen::<f64>(), 0.0, 1.0);
+            c.weights = (0..3).map(|_| rng.gen_range(-500.0..500.0)).collect();
+            c.act = Some(k % 4);
+            c
+        })
+        .collect();
+    let mut m: Vec<usize> = (0..200).rev().step_by(3).collect();
+    m.push(10);
+    assert_eq!(m.iter().filter(|&&i| i == 10).count(), 2);
+    for s in [[0.1, 0.2], [0.9, 0.4]] {
+        let (mut plain, mut ahead) = ([PaEntry::default(); 4], [PaEntry::default(); 4]);
+        pa_sums::<Mlp, false>(&cls, &m, &s, 1.0, &mut plain);
+        pa_sums::<Mlp, true>(&cls, &m, &s, 1.0, &mut ahead);
+        assert!(plain.iter().all(|e| e.advocated));
+        let bits = |pa: &[PaEntry; 4]| pa.map(|e| (e.fp.to_bits(), e.f.to_bits()));
+        assert_eq!(bits(&plain), bits(&ahead));
+    }
+}

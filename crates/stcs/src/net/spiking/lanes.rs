@@ -962,7 +962,8 @@ mod tests {
             })
             .collect();
         let mut set: Vec<usize> = (0..150).rev().step_by(3).collect();
-        set.push(9);
+        set.push(11);
+        assert_eq!(set.iter().filter(|&&i| i == 11).count(), 2);
         let mut copies = [nets.clone(), nets];
         for call in 0..6 {
             let x = test_input(&mut rng, 2, call % 3 == 2);

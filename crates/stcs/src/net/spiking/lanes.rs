@@ -972,33 +972,32 @@ mod tests {
             } else {
                 (0..150).collect()
             };
-            let mut got = [Vec::new(), Vec::new()];
-            for (prefetch, (nets, got)) in copies.iter_mut().zip(&mut got).enumerate() {
+            /// The activations of `nets` at `which`, in order, through
+            /// the loop with or without prefetching.
+            fn run<const PREFETCH: bool>(
+                nets: &mut [Spiking],
+                which: &[usize],
+                x: &[f64],
+                p: &NetParams,
+            ) -> Vec<(usize, Activation)> {
+                let mut got = Vec::new();
                 let mut tagged: Vec<(usize, &mut Spiking)> = nets.iter_mut().enumerate().collect();
-                let done = |t: &mut (usize, &mut Spiking), a| got.push((t.0, a));
-                let which = which.iter().copied();
-                if prefetch == 1 {
-                    queue_and_run::<_, true>(
-                        Isa::detect(),
-                        &mut tagged,
-                        which,
-                        &x,
-                        &p,
-                        |t| &mut *t.1,
-                        done,
-                    );
-                } else {
-                    queue_and_run::<_, false>(
-                        Isa::detect(),
-                        &mut tagged,
-                        which,
-                        &x,
-                        &p,
-                        |t| &mut *t.1,
-                        done,
-                    );
-                }
+                queue_and_run::<_, PREFETCH>(
+                    Isa::detect(),
+                    &mut tagged,
+                    which.iter().copied(),
+                    x,
+                    p,
+                    |t| &mut *t.1,
+                    |t, a| got.push((t.0, a)),
+                );
+                got
             }
+            let [plain, ahead] = &mut copies;
+            let got = [
+                run::<false>(plain, &which, &x, &p),
+                run::<true>(ahead, &which, &x, &p),
+            ];
             assert_eq!(got[0].len(), which.len());
             assert_eq!(got[0], got[1], "call {call}");
             for (a, b) in copies[0].iter().zip(&copies[1]) {

@@ -16,14 +16,29 @@
 const AHEAD: usize = 16;
 
 /// The fewest items a slice (the population) should hold for a loop over
-/// it, or over a set of its members, to prefetch (an [`Ahead`] that is
-/// on). Below
-/// it the population fits the second-level cache (a
-/// spiking classifier and its buffer take 0.6–1.3 KB), and the hints only
-/// cost instructions: \[M\] at N = 1000 was 5–10 % slower with them
+/// it, or over a set of its members, to prefetch ([`with_prefetch`]).
+/// Below it the population fits the second-level cache (a spiking
+/// classifier and its buffer take 0.6–1.3 KB), and the hints only cost
+/// instructions: \[M\] at N = 1000 was 5–10 % slower with them
 /// (docs/PERFORMANCE.md, follow-up 9). It counts macroclassifiers, the
 /// length of the population's vector, not N.
 pub(crate) const MIN_ITEMS: usize = 2048;
+
+/// `$body` with the constant `$P` set to whether a loop over a
+/// population of `$len` items should prefetch (at least [`MIN_ITEMS`]):
+/// the loop is compiled both ways and the choice made once per call.
+macro_rules! with_prefetch {
+    ($len:expr, $P:ident => $body:expr) => {
+        if $len >= $crate::prefetch::MIN_ITEMS {
+            const $P: bool = true;
+            $body
+        } else {
+            const $P: bool = false;
+            $body
+        }
+    };
+}
+pub(crate) use with_prefetch;
 
 /// Asks the CPU to start loading `items`' memory into its first-level
 /// cache, and returns at once.
@@ -53,17 +68,6 @@ pub(crate) fn prefetch<T>(items: &[T]) {
     let _ = items;
 }
 
-/// The two times [`Ahead::next`] names an index before its turn.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Stage {
-    /// As it is read, [`AHEAD`] - 1 turns ahead (fewer at the start): time
-    /// to ask for the item's own memory.
-    Far,
-    /// As it comes within [`AHEAD`] / 2 turns: time to ask for the memory
-    /// the item points to.
-    Near,
-}
-
 /// [`prefetch`] for the line that holds `x`: for the fields a loop reads
 /// out of a large struct, rather than all its lines.
 #[inline(always)]
@@ -81,11 +85,23 @@ pub(crate) fn prefetch_ref<T>(x: &T) {
     let _ = x;
 }
 
+/// The two times [`Ahead::next`] names an index before its turn.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Stage {
+    /// As it is read, [`AHEAD`] - 1 turns ahead (fewer at the start): time
+    /// to ask for the item's own memory.
+    Far,
+    /// As it comes within [`AHEAD`] / 2 turns: time to ask for the memory
+    /// the item points to.
+    Near,
+}
+
 /// The indices of an iterator, in their order, read up to [`AHEAD`] ahead
 /// of their use. [`next`](Ahead::next) names each index twice before it
 /// returns it, at each [`Stage`]. Off (`ON = false`) it names nothing and
-/// is the iterator itself: the loops that use it are compiled both ways,
-/// since even an untaken branch per item slowed \[M\] at N = 1000.
+/// is the iterator itself: the loops that use it are compiled both ways
+/// ([`with_prefetch`]), since even an untaken branch per item slowed \[M\]
+/// at N = 1000.
 pub(crate) struct Ahead<I, const ON: bool> {
     it: I,
     ring: [usize; AHEAD],

@@ -2,7 +2,7 @@
 
 use super::genome::{GenomeError, GenomeKind, MAX_OUTPUTS, OUTPUTS};
 use super::*;
-use crate::prefetch::{prefetch, prefetch_ref, Ahead, Stage, MIN_ITEMS};
+use crate::prefetch::{prefetch, prefetch_ref, with_prefetch, Ahead, Stage};
 
 /// A stateless feed-forward MLP classifier (paper, Experiment 2: "MLP TCS").
 ///
@@ -220,7 +220,7 @@ impl Network for Mlp {
 }
 
 /// The items of `items` at the indices `which`, activated in that order,
-/// with prefetching from [`MIN_ITEMS`] items on.
+/// prefetching in large populations.
 fn activate_each<T>(
     items: &mut [T],
     which: impl Iterator<Item = usize>,
@@ -229,11 +229,7 @@ fn activate_each<T>(
     net: impl Fn(&mut T) -> &mut Mlp,
     done: impl FnMut(&mut T, Activation),
 ) {
-    if items.len() >= MIN_ITEMS {
-        activate_ahead::<T, true>(items, which, input, params, net, done);
-    } else {
-        activate_ahead::<T, false>(items, which, input, params, net, done);
-    }
+    with_prefetch!(items.len(), P => activate_ahead::<T, P>(items, which, input, params, net, done));
 }
 
 /// [`activate_each`], prefetching if `PREFETCH`: each network's buffer
@@ -262,8 +258,8 @@ mod tests {
     use super::*;
     use crate::rng::rng_from_seed;
 
-    /// The loop that prefetches (taken for populations of [`MIN_ITEMS`]
-    /// and more) gives the activations of the one that does not, in the
+    /// The loop that prefetches (taken for populations of
+    /// `prefetch::MIN_ITEMS` and more) gives the activations of the one that does not, in the
     /// same order, on a set out of order with one index twice.
     #[test]
     fn prefetching_changes_nothing() {
@@ -280,26 +276,31 @@ mod tests {
             .collect();
         let mut set: Vec<usize> = (0..90).rev().step_by(2).collect();
         set.push(7);
-        for x in [[0.1, 0.9], [0.5, 0.5], [0.97, 0.02]] {
-            let mut got = [Vec::new(), Vec::new()];
+        /// The activations of `nets` at `set`, in order, through the loop
+        /// with or without prefetching.
+        fn run<const PREFETCH: bool>(
+            nets: &mut [Mlp],
+            set: &[usize],
+            x: &[f64],
+            p: &NetParams,
+        ) -> Vec<(usize, Activation)> {
+            let mut got = Vec::new();
             let mut tagged: Vec<(usize, &mut Mlp)> = nets.iter_mut().enumerate().collect();
-            let which = || set.iter().copied();
-            activate_ahead::<_, false>(
+            activate_ahead::<_, PREFETCH>(
                 &mut tagged,
-                which(),
-                &x,
-                &p,
+                set.iter().copied(),
+                x,
+                p,
                 |t| &mut *t.1,
-                |t, a| got[0].push((t.0, a)),
+                |t, a| got.push((t.0, a)),
             );
-            activate_ahead::<_, true>(
-                &mut tagged,
-                which(),
-                &x,
-                &p,
-                |t| &mut *t.1,
-                |t, a| got[1].push((t.0, a)),
-            );
+            got
+        }
+        for x in [[0.1, 0.9], [0.5, 0.5], [0.97, 0.02]] {
+            let got = [
+                run::<false>(&mut nets, &set, &x, &p),
+                run::<true>(&mut nets, &set, &x, &p),
+            ];
             assert_eq!(got[0].len(), set.len());
             assert_eq!(got[0], got[1]);
         }

@@ -22,7 +22,7 @@ use crate::lcs::{
     PredictionUpdate, RewardTime, TDropTimer,
 };
 use crate::net::Network;
-use crate::prefetch::{prefetch, prefetch_ref, Ahead, Stage, MIN_ITEMS};
+use crate::prefetch::{prefetch, prefetch_ref, with_prefetch, Ahead, Stage};
 use crate::rng::{rng_from_seed, StcsRng};
 use rand::Rng;
 use rayon::prelude::*;
@@ -233,7 +233,7 @@ fn pa_sums<N: Network, const PREFETCH: bool>(
 
 /// One prediction-array entry: the fitness-weighted sums over the action's
 /// advocates in \[M\].
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default)]
 struct PaEntry {
     /// Sum of `F p(s)`.
     fp: f64,
@@ -953,11 +953,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     /// returns the best value, if any action is advocated.
     fn prediction_array(&self, m: &[usize], s: &[f64], pa: &mut [PaEntry]) -> Option<f64> {
         let cls = self.pop.classifiers();
-        if cls.len() >= MIN_ITEMS {
-            pa_sums::<N, true>(cls, m, s, self.params.x0, pa);
-        } else {
-            pa_sums::<N, false>(cls, m, s, self.params.x0, pa);
-        }
+        with_prefetch!(cls.len(), P => pa_sums::<N, P>(cls, m, s, self.params.x0, pa));
         pa.iter()
             .filter_map(PaEntry::value)
             .fold(None, |best: Option<f64>, v| {

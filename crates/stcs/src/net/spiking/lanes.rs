@@ -30,7 +30,7 @@
 
 use super::{activation, gate, Lif, Spiking, OUTPUTS};
 use crate::net::{Activation, InputCoding, NetParams, Network};
-use crate::prefetch::{prefetch, prefetch_ref, Ahead, Stage, MIN_ITEMS};
+use crate::prefetch::{prefetch, prefetch_ref, with_prefetch, Ahead, Stage};
 
 /// Networks per kernel call.
 pub(super) const LANES: usize = 4;
@@ -94,11 +94,7 @@ fn activate_some_with<T>(
     net: impl Fn(&mut T) -> &mut Spiking,
     done: impl FnMut(&mut T, Activation),
 ) {
-    if items.len() >= MIN_ITEMS {
-        queue_and_run::<T, true>(isa, items, which, input, params, net, done);
-    } else {
-        queue_and_run::<T, false>(isa, items, which, input, params, net, done);
-    }
+    with_prefetch!(items.len(), P => queue_and_run::<T, P>(isa, items, which, input, params, net, done));
 }
 
 /// [`activate_some_with`], prefetching each item's memory before its turn
@@ -942,7 +938,7 @@ mod tests {
     }
 
     /// The loop that prefetches (taken for populations of
-    /// [`MIN_ITEMS`] and more) gives the outputs, in the order, and the
+    /// `prefetch::MIN_ITEMS` and more) gives the outputs, in the order, and the
     /// states of the loop that does not, on a set given out of order with
     /// one index twice and on a whole population.
     #[test]

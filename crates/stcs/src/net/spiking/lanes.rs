@@ -235,6 +235,7 @@ mod avx2 {
         _mm256_set1_pd, _mm256_set_pd, _mm256_setzero_pd, _mm256_setzero_si256, _mm256_sub_epi64,
         _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _CMP_GT_OQ,
     };
+    use std::mem::MaybeUninit;
 
     /// The four lanes of `v` as integers.
     #[target_feature(enable = "avx2")]
@@ -271,17 +272,6 @@ mod avx2 {
         _mm256_set_pd(s[k + 3], s[k + 2], s[k + 1], s[k])
     }
 
-    /// `w + 0.0` in every element: `-0.0` becomes `+0.0`, nothing else
-    /// changes.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn canonical<const N: usize>(w: &mut [__m256d; N]) {
-        let zero = _mm256_setzero_pd();
-        for x in w {
-            *x = _mm256_add_pd(*x, zero);
-        }
-    }
-
     /// A 4 x 4 transpose: lane `l` of output `k` is lane `k` of input `l`.
     #[target_feature(enable = "avx2")]
     #[inline]
@@ -298,12 +288,45 @@ mod avx2 {
         ]
     }
 
+    /// `M` rows of `N` registers, to be written by [`gather`] before they
+    /// are read. Zeroing them first, as `[[zero; N]; M]` does, cost a
+    /// `memset` per batch: about 9 % of \[M\] at 8 hidden neurons.
+    type Unwritten<const N: usize, const M: usize> = [[MaybeUninit<__m256d>; N]; M];
+
+    /// Fresh [`Unwritten`] rows (this compiles to nothing).
+    #[inline(always)]
+    fn unwritten<const N: usize, const M: usize>() -> Unwritten<N, M> {
+        [[MaybeUninit::uninit(); N]; M]
+    }
+
+    /// `rows` as the registers written into them.
+    ///
+    /// # Safety
+    ///
+    /// Every register of `rows` has been written.
+    #[allow(unsafe_code)]
+    #[inline(always)]
+    unsafe fn written<const N: usize, const M: usize>(
+        rows: &mut Unwritten<N, M>,
+    ) -> &mut [[__m256d; N]; M] {
+        // SAFETY: `MaybeUninit<T>` has the size, alignment and layout of
+        // `T`, so an array of them has the layout of an array of `T`; the
+        // caller has initialised every element.
+        unsafe { &mut *(rows as *mut Unwritten<N, M>).cast::<[[__m256d; N]; M]>() }
+    }
+
     /// Element `k` of each network's `src` into lane `l` of `dst[k]`, for
-    /// the `N` first elements (in place: for large layers a returned array
-    /// is a copy).
+    /// all `N` elements (in place: for large layers a returned array is a
+    /// copy). Every element of `dst` is written. With `CANONICAL` (for
+    /// weights) each is written as `x + 0.0`: `-0.0` becomes `+0.0`,
+    /// nothing else changes.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn gather<const N: usize>(dst: &mut [__m256d; N], src: [&[f64]; LANES]) {
+    fn gather<const N: usize, const CANONICAL: bool>(
+        dst: &mut [MaybeUninit<__m256d>; N],
+        src: [&[f64]; LANES],
+    ) {
+        let zero = _mm256_setzero_pd();
         let [s0, s1, s2, s3] = src;
         let s: [&[f64; N]; LANES] = [
             s0[..N].try_into().expect("N elements"),
@@ -314,11 +337,14 @@ mod avx2 {
         let mut k = 0;
         while k + 4 <= N {
             let t = transpose([four(s[0], k), four(s[1], k), four(s[2], k), four(s[3], k)]);
-            dst[k..k + 4].copy_from_slice(&t);
+            for (d, t) in dst[k..k + 4].iter_mut().zip(t) {
+                d.write(if CANONICAL { _mm256_add_pd(t, zero) } else { t });
+            }
             k += 4;
         }
         while k < N {
-            dst[k] = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
+            let t = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
+            dst[k].write(if CANONICAL { _mm256_add_pd(t, zero) } else { t });
             k += 1;
         }
     }
@@ -410,24 +436,29 @@ mod avx2 {
         #[inline]
         fn step(&mut self, prev: &[__m256d; H], spikes: &mut [__m256d; H]) {
             let l = self.l;
-            let current = &mut self.current;
-            // This step's input currents of the hidden neurons.
-            if let Some(d) = self.hidden_drive {
-                *current = *d;
-            } else if self.n_in == 0 {
-                *current = [l.zero; H];
+            // This step's input currents of the hidden neurons (read in
+            // place with input currents: a copy per step was a `memcpy`).
+            let current = if let Some(d) = self.hidden_drive {
+                d
             } else {
-                let s = l.step(&mut self.m_in[0], self.drive[0]);
-                for j in 0..H {
-                    current[j] = _mm256_and_pd(self.w_in[0][j], s);
-                }
-                for i in 1..self.n_in {
-                    let s = l.step(&mut self.m_in[i], self.drive[i]);
+                let current = &mut self.current;
+                if self.n_in == 0 {
+                    *current = [l.zero; H];
+                } else {
+                    let s = l.step(&mut self.m_in[0], self.drive[0]);
                     for j in 0..H {
-                        current[j] = _mm256_add_pd(current[j], _mm256_and_pd(self.w_in[i][j], s));
+                        current[j] = _mm256_and_pd(self.w_in[0][j], s);
+                    }
+                    for i in 1..self.n_in {
+                        let s = l.step(&mut self.m_in[i], self.drive[i]);
+                        for j in 0..H {
+                            current[j] =
+                                _mm256_add_pd(current[j], _mm256_and_pd(self.w_in[i][j], s));
+                        }
                     }
                 }
-            }
+                &self.current
+            };
             for j in 0..H {
                 let mut i = current[j];
                 for k in 0..H {
@@ -513,29 +544,42 @@ mod avx2 {
                 ]
             }};
         }
-        let mut w_in = [[zero; H]; CAP];
+        // The weights and hidden states: every register is written
+        // (`gather` writes whole rows; unused input rows get zeros), so
+        // none needs zeroing first.
+        let mut w_in = unwritten::<H, CAP>();
         let mut m_in = [zero; CAP];
         for i in 0..n_in {
-            gather(&mut w_in[i], rows!(w_in, i, H));
-            canonical(&mut w_in[i]);
+            gather::<H, true>(&mut w_in[i], rows!(w_in, i, H));
             m_in[i] = pack([p[0].m_in[i], p[1].m_in[i], p[2].m_in[i], p[3].m_in[i]]);
         }
-        let mut w_rec = [[zero; H]; H];
+        for w in &mut w_in[n_in..] {
+            w.fill(MaybeUninit::new(zero));
+        }
+        let mut w_rec = unwritten::<H, H>();
         for (j, w) in w_rec.iter_mut().enumerate() {
-            gather(w, rows!(w_rec, j, H));
-            canonical(w);
+            gather::<H, true>(w, rows!(w_rec, j, H));
         }
-        let mut w_out = [[zero; H]; OUTPUTS];
+        let mut w_out = unwritten::<H, OUTPUTS>();
         for (o, w) in w_out.iter_mut().enumerate() {
-            gather(w, rows!(w_out, o, H));
-            canonical(w);
+            gather::<H, true>(w, rows!(w_out, o, H));
         }
-        let mut m_hidden = [zero; H];
-        gather(&mut m_hidden, parts!(m_hidden));
-        let mut prev = [zero; H];
-        gather(&mut prev, parts!(s_prev));
-        let mut m_out = [zero; OUTPUTS];
-        gather(&mut m_out, parts!(m_out));
+        let mut states = unwritten::<H, 2>();
+        gather::<H, false>(&mut states[0], parts!(m_hidden));
+        gather::<H, false>(&mut states[1], parts!(s_prev));
+        let mut outputs = unwritten::<OUTPUTS, 1>();
+        gather::<OUTPUTS, false>(&mut outputs[0], parts!(m_out));
+        // SAFETY: every register of these was written just above.
+        #[allow(unsafe_code)]
+        let (w_in, w_rec, w_out, [m_hidden, prev], [m_out]) = unsafe {
+            (
+                written(&mut w_in),
+                written(&mut w_rec),
+                written(&mut w_out),
+                written(&mut states),
+                written(&mut outputs),
+            )
+        };
         let mut drive = [zero; CAP];
         for (d, &x) in drive.iter_mut().zip(input) {
             *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
@@ -558,12 +602,12 @@ mod avx2 {
             n_in,
             drive: &drive,
             hidden_drive: currents.then_some(&hidden_drive),
-            w_in: &w_in,
-            w_rec: &w_rec,
-            w_out: &w_out,
+            w_in,
+            w_rec,
+            w_out,
             m_in: &mut m_in,
-            m_hidden: &mut m_hidden,
-            m_out: &mut m_out,
+            m_hidden: &mut *m_hidden,
+            m_out: &mut *m_out,
             counts: [_mm256_setzero_si256(); OUTPUTS],
             current: [zero; H],
         };
@@ -572,14 +616,17 @@ mod avx2 {
         let mut spikes = [zero; H];
         let mut left = steps;
         while left >= 2 {
-            net.step(&prev, &mut spikes);
-            net.step(&spikes, &mut prev);
+            net.step(prev, &mut spikes);
+            net.step(&spikes, prev);
             left -= 2;
         }
-        if left == 1 {
-            net.step(&prev, &mut spikes);
-            prev = spikes;
-        }
+        // The last step's spikes (without a copy into `prev`).
+        let last = if left == 1 {
+            net.step(prev, &mut spikes);
+            &spikes
+        } else {
+            &*prev
+        };
         let counts = net.counts;
         for (i, m) in m_in[..n_in].iter().enumerate() {
             let x = lanes(*m);
@@ -587,9 +634,9 @@ mod avx2 {
                 q.m_in[i] = x;
             }
         }
-        scatter(&m_hidden, parts_mut!(m_hidden));
-        scatter(&prev, parts_mut!(s_prev));
-        scatter(&m_out, parts_mut!(m_out));
+        scatter(m_hidden, parts_mut!(m_hidden));
+        scatter(last, parts_mut!(s_prev));
+        scatter(m_out, parts_mut!(m_out));
         let mut out = [[0; OUTPUTS]; LANES];
         for (o, c) in counts.into_iter().enumerate() {
             for (lane, n) in out.iter_mut().zip(lanes_u64(c)) {

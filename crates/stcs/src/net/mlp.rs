@@ -114,6 +114,38 @@ impl Mlp {
     /// `input`, the hidden activations left in the scratch.
     fn output_sums(&mut self, input: &[f64]) -> &mut [f64] {
         assert_eq!(input.len(), self.n_in, "input length");
+        // Both tasks of the paper have two inputs and three outputs: a
+        // copy for each hidden layer size up to 16, whose sums are
+        // unrolled; the same sums in the same order.
+        if input.len() == 2 && self.n_out == OUTPUTS {
+            by_hidden_size!(self.h, H => self.output_sums_fixed::<2, H>(input),
+                _ => self.output_sums_any(input))
+        } else {
+            self.output_sums_any(input)
+        }
+    }
+
+    /// [`output_sums`](Self::output_sums) for `NI` inputs, `H` hidden
+    /// neurons and [`OUTPUTS`] outputs.
+    #[inline(always)]
+    fn output_sums_fixed<const NI: usize, const H: usize>(&mut self, input: &[f64]) -> &mut [f64] {
+        let input: &[f64; NI] = input.try_into().expect("NI inputs");
+        let (w_hidden, rest) = self.buf.split_at_mut(H * NI);
+        let (b_hidden, rest) = rest.split_at_mut(H);
+        let (w_out, act) = rest.split_at_mut(OUTPUTS * H);
+        let act: &mut [f64; H] = (&mut act[..H]).try_into().expect("H activations");
+        for j in 0..H {
+            act[j] = sigmoid(b_hidden[j] + dot(&w_hidden[j * NI..][..NI], input));
+        }
+        let y = &mut self.y[..OUTPUTS];
+        for o in 0..OUTPUTS {
+            y[o] = self.b_out[o] + dot(&w_out[o * H..][..H], act);
+        }
+        y
+    }
+
+    /// [`output_sums`](Self::output_sums) for any sizes.
+    fn output_sums_any(&mut self, input: &[f64]) -> &mut [f64] {
         let (n_in, h, n_out) = (self.n_in, self.h, self.n_out);
         // The parts of `buf`, in its order.
         let (w_hidden, rest) = self.buf.split_at_mut(h * n_in.max(1));
@@ -331,6 +363,35 @@ mod tests {
         zs.extend((0..20000).map(|_| rng.gen_range(-1e-5..1e-5)));
         for z in zs {
             assert_eq!(sigmoid_above_half(z), sigmoid(z) > 0.5, "z = {z:e}");
+        }
+    }
+
+    /// The copies for two inputs and each hidden layer size give the
+    /// general loop's sums bit for bit: sizes 1 to 18 (past the last
+    /// copy), full and sparse, mutated, at inputs inside and outside
+    /// `[0, 1]`.
+    #[test]
+    fn fixed_sizes_match_the_general_sums() {
+        let mut rng = rng_from_seed(0xf1);
+        let p = NetParams::default();
+        let bits = |y: &[f64]| y.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+        for hidden in 1..=18 {
+            for connection_prob in [1.0, 0.5] {
+                let init = InitSpec {
+                    hidden,
+                    connection_prob,
+                };
+                let mut net = Mlp::random(2, &init, &p, &mut rng);
+                for k in 0..30 {
+                    if k % 10 == 9 {
+                        net.mutate(&p, &mut rng);
+                    }
+                    let x = [rng.gen_range(-1.0..2.0), rng.gen_range(-1.0..2.0)];
+                    let fast = bits(net.output_sums(&x));
+                    let general = bits(net.output_sums_any(&x));
+                    assert_eq!(fast, general, "{} hidden, input {x:?}", net.h);
+                }
+            }
         }
     }
 

@@ -45,23 +45,6 @@ pub struct Spiking {
 /// `run_general`.
 const MAX_FIXED: usize = 16;
 
-/// `match` on a hidden layer size: `$body` with the constant `$H` set to
-/// `$h` for the sizes 1 to [`MAX_FIXED`], else `$other`.
-macro_rules! by_hidden_size {
-    ($h:expr, $H:ident => $body:expr, _ => $other:expr) => {
-        by_hidden_size!(@arms $h, $H, $body, $other; 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)
-    };
-    (@arms $h:expr, $H:ident, $body:expr, $other:expr; $($n:literal)*) => {
-        match $h {
-            $($n => {
-                const $H: usize = $n;
-                $body
-            })*
-            _ => $other,
-        }
-    };
-}
-
 mod lanes;
 
 /// Where each part of a network's weights and state lives in its buffer,

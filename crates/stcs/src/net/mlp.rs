@@ -125,10 +125,13 @@ impl Mlp {
         }
     }
 
-    /// [`output_sums`](Self::output_sums) for `NI` inputs, `H` hidden
-    /// neurons and [`OUTPUTS`] outputs.
+    /// [`output_sums`](Self::output_sums) for a network of `NI > 0`
+    /// inputs, `H` hidden neurons and [`OUTPUTS`] outputs. (Inlined: the
+    /// sixteen copies make `output_sums` a few kilobytes of code.)
     #[inline(always)]
     fn output_sums_fixed<const NI: usize, const H: usize>(&mut self, input: &[f64]) -> &mut [f64] {
+        const { assert!(NI > 0, "the layout of no inputs differs") };
+        debug_assert_eq!((self.n_in, self.h, self.n_out), (NI, H, OUTPUTS));
         let input: &[f64; NI] = input.try_into().expect("NI inputs");
         let (w_hidden, rest) = self.buf.split_at_mut(H * NI);
         let (b_hidden, rest) = rest.split_at_mut(H);
@@ -387,7 +390,8 @@ mod tests {
                         net.mutate(&p, &mut rng);
                     }
                     let x = [rng.gen_range(-1.0..2.0), rng.gen_range(-1.0..2.0)];
-                    let fast = bits(net.output_sums(&x));
+                    let fast = by_hidden_size!(net.h, H => bits(net.output_sums_fixed::<2, H>(&x)),
+                        _ => continue);
                     let general = bits(net.output_sums_any(&x));
                     assert_eq!(fast, general, "{} hidden, input {x:?}", net.h);
                 }

@@ -90,8 +90,9 @@ macro_rules! genome_network_methods {
 }
 
 /// `match` on a hidden layer size: `$body` with the constant `$H` set to
-/// `$h` for the sizes 1 to 16 (`spiking::MAX_FIXED`), else `$other`: the
-/// networks' kernels for hidden layers of a size known at compile time.
+/// `$h` for the sizes 1 to 16, else `$other`: the networks' kernels for
+/// hidden layers of a size known at compile time (for spiking networks
+/// the sizes up to `spiking::MAX_FIXED`, which is checked to be 16).
 macro_rules! by_hidden_size {
     ($h:expr, $H:ident => $body:expr, _ => $other:expr) => {
         by_hidden_size!(@arms $h, $H, $body, $other; 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16)

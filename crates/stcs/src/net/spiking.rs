@@ -44,6 +44,8 @@ pub struct Spiking {
 /// paper's [`OUTPUTS`]; a network with another output count always takes
 /// `run_general`.
 const MAX_FIXED: usize = 16;
+// `by_hidden_size!` lists the sizes 1 to 16.
+const _: () = assert!(MAX_FIXED == 16);
 
 mod lanes;
 

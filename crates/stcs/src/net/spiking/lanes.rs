@@ -288,9 +288,10 @@ mod avx2 {
         ]
     }
 
-    /// `M` rows of `N` registers, to be written by [`gather`] before they
-    /// are read. Zeroing them first, as `[[zero; N]; M]` does, cost a
-    /// `memset` per batch: about 9 % of \[M\] at 8 hidden neurons.
+    /// `M` rows of `N` registers, each written (by [`gather`], or with
+    /// zeros) before any is read. Zeroing them first, as `[[zero; N]; M]`
+    /// does, cost a `memset` per batch: a fifth of \[M\]'s time at 8
+    /// hidden neurons (docs/PERFORMANCE.md, follow-up 10).
     type Unwritten<const N: usize, const M: usize> = [[MaybeUninit<__m256d>; N]; M];
 
     /// Fresh [`Unwritten`] rows (this compiles to nothing).
@@ -544,9 +545,9 @@ mod avx2 {
                 ]
             }};
         }
-        // The weights and hidden states: every register is written
-        // (`gather` writes whole rows; unused input rows get zeros), so
-        // none needs zeroing first.
+        // The weights and the hidden and output potentials: every
+        // register is written (`gather` writes whole rows; unused input
+        // rows get zeros), so none needs zeroing first.
         let mut w_in = unwritten::<H, CAP>();
         let mut m_in = [zero; CAP];
         for i in 0..n_in {
@@ -569,7 +570,9 @@ mod avx2 {
         gather::<H, false>(&mut states[1], parts!(s_prev));
         let mut outputs = unwritten::<OUTPUTS, 1>();
         gather::<OUTPUTS, false>(&mut outputs[0], parts!(m_out));
-        // SAFETY: every register of these was written just above.
+        // SAFETY: every register of these was written just above: rows
+        // `..n_in` of `w_in` and all the others by `gather`, rows `n_in..`
+        // of `w_in` by `fill`.
         #[allow(unsafe_code)]
         let (w_in, w_rec, w_out, [m_hidden, prev], [m_out]) = unsafe {
             (
@@ -832,7 +835,7 @@ mod tests {
             .into_iter()
             .flat_map(|n| codings.map(|c| (n, c)))
         {
-            for (round, steps) in [5, 5, 1, 7, 5].into_iter().enumerate() {
+            for (round, steps) in [5, 4, 1, 7, 2].into_iter().enumerate() {
                 let p = NetParams {
                     network_steps: steps,
                     high_spikes: 1 + round % steps.min(4),
@@ -892,7 +895,9 @@ mod tests {
         let mut rng = rng_from_seed(0x15a);
         let codings = [InputCoding::Neurons, InputCoding::Currents];
         for (n_in, input_coding) in [1, 2, 6].into_iter().flat_map(|n| codings.map(|c| (n, c))) {
-            for (steps, c) in [(5, 0.0), (5, 0.25), (3, 0.0)] {
+            // Odd and even step counts (the last step's spikes are kept
+            // in either buffer), and none.
+            for (steps, c) in [(5, 0.0), (5, 0.25), (3, 0.0), (4, 0.25), (2, 0.0), (0, 0.0)] {
                 let p = NetParams {
                     network_steps: steps,
                     lif_c: c,

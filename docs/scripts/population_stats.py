@@ -12,7 +12,10 @@ population in each experience band; and the mean error of classifiers
 with experience > 100 by hidden layer size (8 stands for 8 or more).
 A second line gives, by hidden layer size (10 stands for 10 or more), the
 share of the population, the mean action-set size estimate and the mean
-experience.
+experience. A third gives the population's numerosity and macroclassifier
+count and the mean hidden layer size (numerosity-weighted) of all
+classifiers, of those with experience > 20 and of the 500 macroclassifiers
+with the highest fitness x numerosity.
 """
 
 import json
@@ -63,6 +66,16 @@ def report(path):
         exp = sum(c["experience"] * c["numerosity"] for c in sel) / n
         cells.append(f"h{h}: {100 * n / total:.0f}% as={size:.0f} exp={exp:.1f}")
     print("    by hidden: " + " ".join(cells))
+
+    def hidden(sel):
+        n = sum(c["numerosity"] for c in sel)
+        return sum(len(c["net"]["neurons"]) * c["numerosity"] for c in sel) / n if n else float("nan")
+
+    fittest = sorted(cls, key=lambda c: -c["fitness"] * c["numerosity"])[:500]
+    print(
+        f"    numerosity {total}, macroclassifiers {len(cls)}; hidden: all {hidden(cls):.2f}, "
+        f"exp>20 {hidden(bands[1][1]):.2f}, the 500 fittest {hidden(fittest):.2f}"
+    )
 
 
 def main():

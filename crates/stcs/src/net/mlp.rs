@@ -57,6 +57,22 @@ fn sigmoid_above_half(z: f64) -> bool {
     }
 }
 
+/// The parts of an MLP's `buf` (see the field), in its order, for rows of
+/// `row` input weights, `h` hidden neurons and `n_out` outputs: the input
+/// weights, the hidden biases, the hidden weights and the activations.
+#[inline(always)]
+fn parts(
+    buf: &mut [f64],
+    row: usize,
+    h: usize,
+    n_out: usize,
+) -> (&[f64], &[f64], &[f64], &mut [f64]) {
+    let (w_hidden, rest) = buf.split_at_mut(h * row);
+    let (b_hidden, rest) = rest.split_at_mut(h);
+    let (w_out, act) = rest.split_at_mut(n_out * h);
+    (w_hidden, b_hidden, w_out, act)
+}
+
 #[inline(always)]
 fn dot(w: &[f64], x: &[f64]) -> f64 {
     w.iter().zip(x).fold(0.0, |acc, (w, x)| acc + w * x)
@@ -133,9 +149,7 @@ impl Mlp {
         const { assert!(NI > 0, "the layout of no inputs differs") };
         debug_assert_eq!((self.n_in, self.h, self.n_out), (NI, H, OUTPUTS));
         let input: &[f64; NI] = input.try_into().expect("NI inputs");
-        let (w_hidden, rest) = self.buf.split_at_mut(H * NI);
-        let (b_hidden, rest) = rest.split_at_mut(H);
-        let (w_out, act) = rest.split_at_mut(OUTPUTS * H);
+        let (w_hidden, b_hidden, w_out, act) = parts(&mut self.buf, NI, H, OUTPUTS);
         let act: &mut [f64; H] = (&mut act[..H]).try_into().expect("H activations");
         for j in 0..H {
             act[j] = sigmoid(b_hidden[j] + dot(&w_hidden[j * NI..][..NI], input));
@@ -150,13 +164,10 @@ impl Mlp {
     /// [`output_sums`](Self::output_sums) for any sizes.
     fn output_sums_any(&mut self, input: &[f64]) -> &mut [f64] {
         let (n_in, h, n_out) = (self.n_in, self.h, self.n_out);
-        // The parts of `buf`, in its order.
-        let (w_hidden, rest) = self.buf.split_at_mut(h * n_in.max(1));
-        let (b_hidden, rest) = rest.split_at_mut(h);
-        let (w_out, act) = rest.split_at_mut(n_out * h);
+        let (w_hidden, b_hidden, w_out, act) = parts(&mut self.buf, n_in.max(1), h, n_out);
         for ((row, b), a) in w_hidden
             .chunks_exact(n_in.max(1))
-            .zip(&*b_hidden)
+            .zip(b_hidden)
             .zip(&mut *act)
         {
             *a = sigmoid(b + dot(row, input));

@@ -15,7 +15,12 @@ share of the population, the mean action-set size estimate and the mean
 experience. A third gives the population's numerosity and macroclassifier
 count and the mean hidden layer size (numerosity-weighted) of all
 classifiers, of those with experience > 20 and of the 500 macroclassifiers
-with the highest fitness x numerosity.
+with the highest fitness x numerosity. A fourth, the health of fitness:
+Spearman's rank correlation of error with fitness per micro-classifier
+(fitness / numerosity) over the macroclassifiers with experience >= 20,
+which XCS needs negative (accurate classifiers fitter), and the share of
+all fitness held by those that could subsume (experience > 20 and error
+below eps0 = 10).
 """
 
 import json
@@ -36,6 +41,33 @@ def classifiers(path):
     if "cls" in data:
         return data["cls"]
     return data["engine"]["population"]["cls"]  # a snapshot or checkpoint
+
+
+def ranks(xs):
+    """Ranks of xs (1-based), ties sharing their mean rank."""
+    order = sorted(range(len(xs)), key=lambda i: xs[i])
+    r = [0.0] * len(xs)
+    i = 0
+    while i < len(order):
+        j = i
+        while j + 1 < len(order) and xs[order[j + 1]] == xs[order[i]]:
+            j += 1
+        for k in range(i, j + 1):
+            r[order[k]] = (i + j) / 2 + 1
+        i = j + 1
+    return r
+
+
+def spearman(xs, ys):
+    """Spearman's rank correlation (nan for fewer than 3 points)."""
+    if len(xs) < 3:
+        return float("nan")
+    rx, ry = ranks(xs), ranks(ys)
+    mx, my = sum(rx) / len(rx), sum(ry) / len(ry)
+    sxy = sum((a - mx) * (b - my) for a, b in zip(rx, ry))
+    sxx = sum((a - mx) ** 2 for a in rx)
+    syy = sum((b - my) ** 2 for b in ry)
+    return sxy / (sxx * syy) ** 0.5 if sxx and syy else float("nan")
 
 
 def report(path):
@@ -75,6 +107,14 @@ def report(path):
     print(
         f"    numerosity {total}, macroclassifiers {len(cls)}; hidden: all {hidden(cls):.2f}, "
         f"exp>20 {hidden(bands[1][1]):.2f}, the 500 fittest {hidden(fittest):.2f}"
+    )
+    seasoned = [c for c in cls if c["experience"] >= 20]
+    rho = spearman([c["error"] for c in seasoned], [c["fitness"] / c["numerosity"] for c in seasoned])
+    fit = sum(c["fitness"] for c in cls)
+    could = sum(c["fitness"] for c in cls if c["experience"] > 20 and c["error"] < 10.0)
+    print(
+        f"    fitness: spearman(error, F/n) over exp>=20 ({len(seasoned)}) {rho:+.2f}; "
+        f"share held by those that could subsume {100 * could / fit if fit else float('nan'):.1f}%"
     )
 
 

@@ -11,7 +11,7 @@ pub(crate) mod testnet;
 
 pub use classifier::Classifier;
 pub use params::{
-    BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, ParamError, Params,
-    PredictionUpdate, RewardTime, TDropTimer,
+    BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, GoalDiscount, Niche,
+    ParamError, Params, PredictionUpdate, RewardTime, TDropTimer,
 };
 pub use population::{Population, PopulationSummary};

@@ -89,6 +89,26 @@ pub enum BootstrapDiscount {
     Rho,
 }
 
+/// The discount of the goal's target (`goal_discount`).
+///
+/// The paper: "P = exp(-phi t_t) r + exp(-rho t_i) maxP", where `t_i` is
+/// "the number of agent steps taken since the last \[M\] formation" and
+/// discounts only the bootstrapped term. Under `reward_time =
+/// "macro_steps_to_go"` the goal's target is then `exp(-phi) r` however many
+/// agent steps its macro step took, while every other macro step pays
+/// `exp(-rho t_i)` for its own.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum GoalDiscount {
+    /// `exp(-phi t_t) r`: the paper's equation with `maxP = 0` (default).
+    #[default]
+    Phi,
+    /// `exp(-phi t_t) exp(-rho t_i) r`: the terminal macro step also pays
+    /// for its agent steps, as the others do (a reading: the paper's
+    /// literal `t_t` in agent steps charges them, through `phi`).
+    PhiAndRho,
+}
+
 /// What the drop-decision cycle's timeout `t_drop` times (`t_drop_timer`).
 ///
 /// The paper: "If no classifiers match the state, or a timeout t_drop is
@@ -238,14 +258,33 @@ pub struct Params {
     /// niche the survivors competed in), using the pruned members' current
     /// errors without updating them.
     pub fitness_niche: Niche,
+    /// Whose fitness moves toward its relative accuracy: the survivors of
+    /// the drop-decision cycle, the members updated (`Survivors`, default,
+    /// the paper: "Classifiers removed in this way are not candidates for
+    /// parameter updates"), or every experienced member of \[A\] as formed
+    /// (`Formed`, with `fitness_niche = "formed"` only): the pruned members'
+    /// fitness is shared over the niche they competed in, with their
+    /// prediction and error left alone, as XCS shares fitness over the
+    /// whole action set (an extension). Neither a lone survivor nor a
+    /// member that left early then keeps a fitness its accuracy does not
+    /// earn.
+    pub fitness_update: Niche,
     /// Which set the action-set size estimate is taken over: the members
     /// updated (`Survivors`, default), or \[A\] as formed from \[M\]
     /// (`Formed`), whose size the GA niche and deletion see.
     pub set_size_niche: Niche,
     /// The discount of \[A\]-1's bootstrapped target.
     pub bootstrap_discount: BootstrapDiscount,
+    /// The discount of the goal's target.
+    pub goal_discount: GoalDiscount,
     /// How a disagreement within \[A\] is settled.
     pub decide: Decide,
+    /// The drop-decision cycle's choices (the member picked when some
+    /// members match, and a disagreement's winner) are greedy in explore
+    /// trials too, as in exploit trials; exploration then happens only in
+    /// \[M\]'s action selection (an extension). Default off: roulette in
+    /// explore trials, "in the same way" as action selection.
+    pub greedy_cycle: bool,
     /// What an explore trial does when covering leaves \[M\] empty.
     pub empty_match_set: EmptyMatchSet,
     /// How the computed prediction is updated.
@@ -305,8 +344,11 @@ impl Default for Params {
             ga_niche: Niche::Survivors,
             ga_parents: Niche::Survivors,
             fitness_niche: Niche::Survivors,
+            fitness_update: Niche::Survivors,
             set_size_niche: Niche::Survivors,
             bootstrap_discount: BootstrapDiscount::PhiAndRho,
+            goal_discount: GoalDiscount::Phi,
+            greedy_cycle: false,
             decide: Decide::Member,
             empty_match_set: EmptyMatchSet::RandomAction,
             prediction_update: PredictionUpdate::Nlms,
@@ -449,6 +491,13 @@ impl Params {
             1.0,
             false,
         )?;
+        if self.fitness_update == Niche::Formed && self.fitness_niche != Niche::Formed {
+            return Err(ParamError {
+                field: "fitness_update".into(),
+                value: "\"formed\"".into(),
+                allowed: "\"survivors\", or \"formed\" with fitness_niche = \"formed\"".into(),
+            });
+        }
         if n.max_hidden != 0 && n.max_hidden < self.init.hidden {
             return Err(ParamError {
                 field: "net.max_hidden".into(),

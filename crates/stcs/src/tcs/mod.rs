@@ -8,7 +8,8 @@
 //! the macro step, or with `t_drop_timer = "action"` of one action), or the
 //! goal is reached. The set that was dropped becomes \[A\]-1 and is updated at
 //! the next \[M\] formation with the paper's `P = exp(-rho t_i) maxP`; at the
-//! goal \[A\] is updated with `P = exp(-phi t_t) r`. Under the default
+//! goal \[A\] is updated with `P = exp(-phi t_t) r` (times `exp(-rho t_i)`
+//! with `goal_discount = "phi_and_rho"`). Under the default
 //! `reward_time = "macro_steps_to_go"`, `t_t` is 1 at the goal and the
 //! bootstrapped target carries one more `exp(-phi)`
 //! (`bootstrap_discount = "phi_and_rho"`), so that every macro step costs a
@@ -18,8 +19,8 @@ use crate::env::{scale_into, Environment};
 use crate::lcs::classifier::{accuracy, mam, nlms_update, Classifier};
 use crate::lcs::ga;
 use crate::lcs::{
-    BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, Niche, Population,
-    PredictionUpdate, RewardTime, TDropTimer,
+    BootstrapDiscount, CheckedParams, Decide, EmptyMatchSet, GaClock, GoalDiscount, Niche,
+    Population, PredictionUpdate, RewardTime, TDropTimer,
 };
 use crate::net::Network;
 use crate::prefetch::{prefetch, prefetch_ref, with_prefetch, Ahead, Stage};
@@ -655,7 +656,7 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             if out.done {
                 report.reached_goal = true;
                 if learn {
-                    self.reward_goal(reward, explore, sc, report);
+                    self.reward_goal(reward, ti, explore, sc, report);
                 }
                 return CycleEnd::Goal;
             }
@@ -705,16 +706,21 @@ impl<N: Network, E: Environment> Tcs<N, E> {
         (-p.phi * tt as f64).exp()
     }
 
-    /// \[A\] reached a terminal state: update it with the discounted reward
-    /// of its macro step, then its GA (explore trials).
+    /// \[A\] reached a terminal state after `ti` agent steps: update it with
+    /// the discounted reward of its macro step, then its GA (explore trials).
     fn reward_goal(
         &mut self,
         reward: f64,
+        ti: usize,
         explore: bool,
         sc: &mut Scratch,
         report: &mut TrialReport,
     ) {
-        let target = self.reward_discount(report) * reward;
+        let own = match self.params.goal_discount {
+            GoalDiscount::Phi => 1.0,
+            GoalDiscount::PhiAndRho => (-self.params.rho * ti as f64).exp(),
+        };
+        let target = self.reward_discount(report) * own * reward;
         self.update_set(&sc.a, &sc.a_formed, &sc.s_a, target);
         if explore {
             let mut live = [&mut sc.a, &mut sc.a_formed];
@@ -734,6 +740,9 @@ impl<N: Network, E: Environment> Tcs<N, E> {
     ///   selection decides (or, with `decide = "prediction_array"`, an
     ///   action picked from their prediction array), and the members
     ///   advocating another action leave.
+    ///
+    /// Picks are roulettes in explore trials and greedy in exploit trials,
+    /// or greedy in both with `greedy_cycle`.
     fn decide(
         &mut self,
         explore: bool,
@@ -744,6 +753,8 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             report.drops.no_match += 1;
             return None;
         }
+        // Roulette in explore trials, unless the cycle's choices are greedy.
+        let explore = explore && !self.params.greedy_cycle;
         let t0 = Instant::now();
         self.evaluate(&sc.a, &sc.s);
         self.times.action_set += since(t0);
@@ -1075,8 +1086,15 @@ impl<N: Network, E: Environment> Tcs<N, E> {
             .filter(|&&i| cls[i].experience > 0)
             .map(|&i| accuracy(cls[i].error, p.eps0, p.alpha, p.nu) * f64::from(cls[i].numerosity))
             .sum();
-        for &i in set {
+        let shared = match p.fitness_update {
+            Niche::Formed => formed,
+            Niche::Survivors => set,
+        };
+        for &i in shared {
             let c = &mut cls[i];
+            if c.experience == 0 {
+                continue;
+            }
             let k = accuracy(c.error, p.eps0, p.alpha, p.nu) * f64::from(c.numerosity);
             c.fitness += p.beta * (k / acc_sum - c.fitness);
         }

@@ -232,6 +232,55 @@ fn unexperienced_members_of_the_formed_niche_do_not_swamp_accuracy() {
     assert!(close(c.fitness, 0.9 + 0.2 * (1.0 - 0.9)), "{}", c.fitness);
 }
 
+/// `fitness_update = "formed"`: a member of [A] as formed that left it in
+/// the cycle has its fitness shared over that niche too (its prediction and
+/// error untouched); by default only the survivors' fitness moves.
+#[test]
+fn fitness_update_formed_shares_fitness_with_the_pruned_members() {
+    let run = |fitness_update| {
+        let p = Params {
+            t_drop: 20,
+            learn_in_exploit: true,
+            reward_time: RewardTime::MacroSteps,
+            fitness_niche: Niche::Formed,
+            fitness_update,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        // [A] as formed = {0, 1}; only 0 survives and is updated
+        let mut t = engine_with(&[(&[A0], 100.0, 0.9), (&[A0, NO], 100.0, 0.1)], 3, p);
+        let pruned = &mut t.pop.classifiers_mut()[1];
+        pruned.experience = 5;
+        pruned.error = 0.0;
+        t.trial(TrialMode::Exploit, false).unwrap();
+        let cls = t.population().classifiers();
+        assert_eq!(cls[1].experience, 5);
+        assert_eq!(cls[1].error, 0.0);
+        (cls[0].fitness, cls[1].fitness)
+    };
+    // 0's error (|637.6 - 100|) leaves it almost no share; 1 (error 0) has
+    // nearly all of it
+    let (f0, f1) = run(Niche::Survivors);
+    assert!((f0 - 0.72).abs() < 1e-6 && f1 == 0.1, "{f0} {f1}");
+    let (f0, f1) = run(Niche::Formed);
+    assert!(
+        (f0 - 0.72).abs() < 1e-6 && (f1 - 0.28).abs() < 1e-6,
+        "{f0} {f1}"
+    );
+}
+
+#[test]
+fn fitness_update_formed_needs_the_formed_fitness_niche() {
+    let e = Params {
+        fitness_update: Niche::Formed,
+        ..Params::default()
+    }
+    .check()
+    .unwrap_err();
+    assert_eq!(e.field, "fitness_update");
+}
+
 /// The GA in [A]-1 deletes the only advocate of the action the prediction
 /// array offers. The action is chosen and [A] formed before that GA (as in
 /// XCS); when the deletion empties [A], the action is chosen again from what
@@ -367,6 +416,32 @@ fn bootstrap_discount_and_set_size_niche_switches() {
     assert_eq!(size(Niche::Formed), 2.0);
 }
 
+/// `goal_discount = "phi_and_rho"` charges the terminal macro step
+/// `exp(-rho t_i)` for its own agent steps; the default does not.
+#[test]
+fn goal_discount_switch() {
+    let goal = |goal_discount| {
+        let p = Params {
+            t_drop: 20,
+            learn_in_exploit: true,
+            goal_discount,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        let mut t = engine_with(&[(&[A0], 100.0, 0.5)], 5, p);
+        let r = t.trial(TrialMode::Exploit, false).unwrap();
+        assert_eq!((r.macro_steps, r.agent_steps, r.reached_goal), (1, 5, true));
+        assert_eq!(t.updates.len(), 1);
+        t.updates[0].1
+    };
+    assert!(close(goal(GoalDiscount::Phi), goal_target(1)));
+    assert!(close(
+        goal(GoalDiscount::PhiAndRho),
+        goal_target(1) * (-0.005_f64 * 5.0).exp()
+    ));
+}
+
 /// Rewards before the terminal state enter the delayed target; a truncated
 /// trial ends without updating its last action set.
 #[test]
@@ -461,6 +536,41 @@ fn members_disagree_and_a_winner_is_picked() {
     // the loser gets no update
     assert_eq!(t.updates, vec![(vec![1], goal_target(1))]);
     assert_eq!(t.population().classifiers()[0].experience, 0);
+}
+
+/// `greedy_cycle`: in explore trials a disagreement in [A] goes to the
+/// member with the larger `F p` every time, where by default a roulette
+/// lets the other win at times.
+#[test]
+fn greedy_cycle_makes_the_cycles_choices_greedy_in_explore() {
+    let losses = |greedy_cycle| {
+        let p = Params {
+            t_drop: 20,
+            greedy_cycle,
+            ..Params::default()
+        }
+        .check()
+        .unwrap();
+        // [M]: 0 and 1 advocate action 0; 2 advocates action 1 with
+        // prediction 0, so explore always picks action 0 and no covering
+        // runs. Then 1 switches to action 1 (F p = 90 against 0's 10).
+        let scripts: &[(&[Bits], f64, f64)] = &[
+            (&[A0], 100.0, 0.1),
+            (&[A0, A1], 100.0, 0.9),
+            (&[A1, NO], 0.0, 0.5),
+        ];
+        let mut t = engine_with(scripts, 2, p);
+        let mut lost = 0;
+        for _ in 0..300 {
+            t.env.actions.clear();
+            let r = t.trial(TrialMode::Explore, false).unwrap();
+            assert!(r.reached_goal);
+            lost += usize::from(t.env().actions == [0, 0]);
+        }
+        lost
+    };
+    assert!(losses(false) > 0);
+    assert_eq!(losses(true), 0);
 }
 
 /// `t_drop_timer`: the macro step's agent steps (default) or those since

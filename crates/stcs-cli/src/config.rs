@@ -602,7 +602,8 @@ mod tests {
     }
 
     /// `configs/literal/<preset>.toml` is its preset with the reading the
-    /// presets chose set back to the literal one, and nothing else changed.
+    /// presets chose (and the extension they use, `greedy_cycle`) set back
+    /// to the literal one, and nothing else changed.
     #[test]
     fn every_paper_preset_has_its_literal_reading() {
         let dir = concat!(env!("CARGO_MANIFEST_DIR"), "/../../configs/literal");
@@ -610,7 +611,7 @@ mod tests {
             let preset = load(&Source::resolve(name).unwrap(), &Overrides::default()).unwrap();
             let path = format!("{dir}/{name}.toml");
             let literal = load(&Source::resolve(&path).unwrap(), &Overrides::default()).unwrap();
-            let mut want = vec!["engine.decide", "engine.ga_niche"];
+            let mut want = vec!["engine.decide", "engine.ga_niche", "engine.greedy_cycle"];
             if preset.representation == Representation::Spiking {
                 want.push("engine.net.input_coding");
             }
@@ -618,6 +619,7 @@ mod tests {
             let e = &literal.engine;
             assert_eq!(e.decide, stcs::lcs::Decide::Member, "{name}");
             assert_eq!(e.ga_niche, stcs::lcs::Niche::Survivors, "{name}");
+            assert!(!e.greedy_cycle, "{name}");
             assert_eq!(
                 e.net.input_coding,
                 stcs::net::InputCoding::Neurons,

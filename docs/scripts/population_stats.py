@@ -20,13 +20,15 @@ Spearman's rank correlation of error with fitness per micro-classifier
 (fitness / numerosity) over the macroclassifiers with experience >= 20,
 which XCS needs negative (accurate classifiers fitter), and the share of
 all fitness held by those that could subsume (experience > 20 and error
-below eps0 = 10).
+below eps0 = 10). Needs scipy (`pip install scipy`).
 """
 
 import json
 import sys
 from collections import defaultdict
 from pathlib import Path
+
+from scipy.stats import spearmanr
 
 
 def weighted(cls):
@@ -41,33 +43,6 @@ def classifiers(path):
     if "cls" in data:
         return data["cls"]
     return data["engine"]["population"]["cls"]  # a snapshot or checkpoint
-
-
-def ranks(xs):
-    """Ranks of xs (1-based), ties sharing their mean rank."""
-    order = sorted(range(len(xs)), key=lambda i: xs[i])
-    r = [0.0] * len(xs)
-    i = 0
-    while i < len(order):
-        j = i
-        while j + 1 < len(order) and xs[order[j + 1]] == xs[order[i]]:
-            j += 1
-        for k in range(i, j + 1):
-            r[order[k]] = (i + j) / 2 + 1
-        i = j + 1
-    return r
-
-
-def spearman(xs, ys):
-    """Spearman's rank correlation (nan for fewer than 3 points)."""
-    if len(xs) < 3:
-        return float("nan")
-    rx, ry = ranks(xs), ranks(ys)
-    mx, my = sum(rx) / len(rx), sum(ry) / len(ry)
-    sxy = sum((a - mx) * (b - my) for a, b in zip(rx, ry))
-    sxx = sum((a - mx) ** 2 for a in rx)
-    syy = sum((b - my) ** 2 for b in ry)
-    return sxy / (sxx * syy) ** 0.5 if sxx and syy else float("nan")
 
 
 def report(path):
@@ -109,7 +84,11 @@ def report(path):
         f"exp>20 {hidden(bands[1][1]):.2f}, the 500 fittest {hidden(fittest):.2f}"
     )
     seasoned = [c for c in cls if c["experience"] >= 20]
-    rho = spearman([c["error"] for c in seasoned], [c["fitness"] / c["numerosity"] for c in seasoned])
+    rho = (
+        spearmanr([c["error"] for c in seasoned], [c["fitness"] / c["numerosity"] for c in seasoned]).statistic
+        if len(seasoned) >= 3
+        else float("nan")
+    )
     fit = sum(c["fitness"] for c in cls)
     could = sum(c["fitness"] for c in cls if c["experience"] > 20 and c["error"] < 10.0)
     print(

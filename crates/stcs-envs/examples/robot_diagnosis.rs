@@ -3,13 +3,14 @@
 //! and every 50 trials prints, for explore and exploit trials separately, the
 //! goal rate, mean macro and agent steps, and per trial the drops by cause,
 //! in-\[A\] action switches, empty match sets and GA events. Engine and
-//! environment overrides as TOML in `$P` and `$E`.
+//! environment overrides as TOML in `$P` and `$E`; `R=mlp` runs MLP TCS
+//! instead.
 //!
 //! `P='ga_niche = "formed"' E='box_half_size = 0.5' cargo run --release -p stcs-envs --example robot_diagnosis -- 500`
 
 use anyhow::{anyhow, Context, Result};
 use stcs::lcs::Params;
-use stcs::net::Spiking;
+use stcs::net::{Mlp, Network, Spiking};
 use stcs::tcs::{Tcs, TrialMode};
 use stcs_envs::robot::{Robot, RobotConfig};
 
@@ -45,7 +46,16 @@ fn main() -> Result<()> {
     p.init.connection_prob = 0.5;
     let cfg: RobotConfig = toml::from_str(&envx).context("robot overrides in $E")?;
     let env = Robot::new(cfg)?;
-    let mut t: Tcs<Spiking, _> = Tcs::new(p.check()?, env, 1);
+    match std::env::var("R").as_deref() {
+        Ok("mlp") => diagnose(Tcs::<Mlp, _>::new(p.check()?, env, 1), trials),
+        Ok("spiking") | Err(_) => diagnose(Tcs::<Spiking, _>::new(p.check()?, env, 1), trials),
+        Ok(other) => Err(anyhow!("R = {other:?}: expected `spiking` or `mlp`")),
+    }
+}
+
+/// Runs `trials` alternating trials (explore first) and prints each
+/// 50-trial window.
+fn diagnose<N: Network>(mut t: Tcs<N, Robot>, trials: usize) -> Result<()> {
     let (mut ex, mut xp) = (Window::default(), Window::default());
     for k in 1..=trials {
         let explore = k % 2 == 1;

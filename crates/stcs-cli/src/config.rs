@@ -615,6 +615,10 @@ mod tests {
             if preset.representation == Representation::Spiking {
                 want.push("engine.net.input_coding");
             }
+            if let EnvConfig::Robot(env) = &literal.environment {
+                want.push("environment.low_low");
+                assert_eq!(env.low_low, stcs_envs::robot::LowLow::Nothing, "{name}");
+            }
             assert_eq!(config_diff(&preset, &literal).unwrap(), want, "{name}");
             let e = &literal.engine;
             assert_eq!(e.decide, stcs::lcs::Decide::Member, "{name}");

@@ -4,7 +4,7 @@ use proptest::prelude::*;
 use stcs::env::{scale_into, Environment};
 use stcs::net::Activation;
 use stcs::rng::rng_from_seed;
-use stcs_envs::robot::{LightInput, Robot, RobotConfig, WallContact};
+use stcs_envs::robot::{LightInput, LowLow, Robot, RobotConfig, WallContact};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 const IR_LEFT: usize = 0;
@@ -345,6 +345,28 @@ fn decode_all_four_bit_patterns() {
     assert_eq!(robot.decode(act(true, false)), Some(1));
     assert_eq!(robot.decode(act(false, true)), Some(2));
     assert_eq!(robot.decode(act(false, false)), None);
+    let forward = Robot::new(RobotConfig {
+        low_low: LowLow::Forward,
+        ..RobotConfig::default()
+    })
+    .unwrap();
+    assert_eq!(forward.decode(act(false, false)), Some(0));
+    for (o1, o2) in [(true, true), (true, false), (false, true)] {
+        assert_eq!(forward.decode(act(o1, o2)), robot.decode(act(o1, o2)));
+    }
+}
+
+/// `low_low` is read from a config file by name; an unknown name is refused.
+#[test]
+fn low_low_reads_from_toml() {
+    let c: RobotConfig = toml::from_str("low_low = \"forward\"").unwrap();
+    assert_eq!(c.low_low, LowLow::Forward);
+    assert_eq!(RobotConfig::default().low_low, LowLow::Nothing);
+    let err = toml::from_str::<RobotConfig>("low_low = \"stop\"").unwrap_err();
+    assert!(
+        err.to_string().contains("expected `nothing` or `forward`"),
+        "{err}"
+    );
 }
 
 #[test]

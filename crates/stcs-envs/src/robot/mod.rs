@@ -103,6 +103,27 @@ pub struct RobotConfig {
     /// What a contact that does not bump does to the motion: `slide`
     /// (default, Webots' kinematic mode) or `stop`; see [`WallContact`].
     pub wall_contact: WallContact,
+    /// What the fourth output code, (low, low), does: `nothing` (default;
+    /// the network advocates no action and counts as not matching) or
+    /// `forward`. The paper names three actions for the four codes and is
+    /// silent on the fourth; see [`LowLow`].
+    pub low_low: LowLow,
+}
+
+/// What a network whose two action outputs are both low advocates on the
+/// robot. The paper maps (high, high), (high, low) and (low, high) to
+/// forward, left and right, and says nothing of (low, low).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LowLow {
+    /// No action (default): such a network is left out of \[M\] and leaves
+    /// \[A\] as a non-matching one does, and covering never creates it.
+    #[default]
+    Nothing,
+    /// Forward, as (high, high): two codes of four drive straight on, as two
+    /// codes of four mean "no movement" on mountain car. A spiking network
+    /// whose action neurons are silent then drives forward.
+    Forward,
 }
 
 /// What a substep that would overlap a wall or the box, without pressing a
@@ -144,6 +165,7 @@ impl Default for RobotConfig {
             goal_reward: 1000.0,
             light_input: LightInput::BrightHigh,
             wall_contact: WallContact::Slide,
+            low_low: LowLow::Nothing,
         }
     }
 }
@@ -639,7 +661,10 @@ impl Environment for Robot {
             (true, true) => Some(0),
             (true, false) => Some(1),
             (false, true) => Some(2),
-            (false, false) => None,
+            (false, false) => match self.config.low_low {
+                LowLow::Nothing => None,
+                LowLow::Forward => Some(0),
+            },
         }
     }
 

@@ -298,12 +298,15 @@ fn run_cmd(a: RunArgs) -> Result<()> {
                 dir.display()
             );
         }
-        let has_config = config_path.exists();
-        match (has_config, a.repeat_index) {
-            (true, Some(_)) => {}
-            // Another array task may be creating config.toml right now.
-            (false, Some(_)) if only_temp_files(&dir) => {}
-            (false, _) if is_empty_dir(&dir) => {}
+        // An array task joins a directory that holds a run's config.toml,
+        // or only the temporary files of another task that is creating it
+        // right now. config.toml is looked for again after the scan: the
+        // other task may have written it, and started its repeat, since.
+        let joinable = a.repeat_index.is_some()
+            && (config_path.exists() || only_temp_files(&dir) || config_path.exists());
+        match (joinable, a.repeat_index) {
+            (true, _) => {}
+            (false, None) if is_empty_dir(&dir) => {}
             _ => bail!(
                 "output directory {} already exists (use `stcs resume` to continue a run)",
                 dir.display()

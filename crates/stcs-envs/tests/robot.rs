@@ -1,6 +1,7 @@
 //! Behaviour of the light-seeking robot task through its public API.
 
 use proptest::prelude::*;
+use rand::Rng;
 use stcs::env::{scale_into, Environment};
 use stcs::net::Activation;
 use stcs::rng::rng_from_seed;
@@ -354,6 +355,43 @@ fn decode_all_four_bit_patterns() {
     for (o1, o2) in [(true, true), (true, false), (false, true)] {
         assert_eq!(forward.decode(act(o1, o2)), robot.decode(act(o1, o2)));
     }
+}
+
+/// `bump_turn` turns the heading after a bump's reversal, within its bound,
+/// and at 0 leaves the run as it was, random draws included.
+#[test]
+fn bump_turn_turns_the_heading_after_a_bump() {
+    let run = |bump_turn: f64| {
+        let mut robot = Robot::new(RobotConfig {
+            bump_turn,
+            ..quiet().config().clone()
+        })
+        .unwrap();
+        let mut rng = rng_from_seed(5);
+        let mut obs = [0.0; 6];
+        // Facing the west wall 1 mm away: the first forward step bumps.
+        place(&mut robot, -1.0 + 0.0285 + 0.001, 0.0, PI);
+        let out = robot.step(0, &mut rng, &mut obs);
+        assert!(out.forced_drop);
+        (robot.pose(), rng.gen::<u64>())
+    };
+    let (straight, draws0) = run(0.0);
+    assert!((straight.heading - PI).abs() < 1e-9, "{straight:?}");
+    let mut turned = 0;
+    for deg in [10.0, 90.0, 180.0] {
+        let (p, draws) = run(deg);
+        let d = (p.heading - PI).abs();
+        assert!(d <= f64::to_radians(deg) + 1e-9, "{deg}: {p:?}");
+        assert_eq!((p.x, p.y), (straight.x, straight.y));
+        assert_ne!(draws, draws0, "a turn draws one number");
+        turned += usize::from(d > 1e-6);
+    }
+    assert_eq!(turned, 3);
+    let bad = Robot::new(RobotConfig {
+        bump_turn: 200.0,
+        ..RobotConfig::default()
+    });
+    assert!(format!("{}", bad.unwrap_err()).contains("bump_turn"));
 }
 
 /// `low_low` is read from a config file by name; an unknown name is refused.

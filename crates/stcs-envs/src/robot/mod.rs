@@ -108,6 +108,14 @@ pub struct RobotConfig {
     /// `forward`. The paper names three actions for the four codes and is
     /// silent on the fourth; see [`LowLow`].
     pub low_low: LowLow,
+    /// After a bump's reversal, the heading turns by `U(-bump_turn,
+    /// bump_turn)` degrees. Default 0: the reversal goes straight back
+    /// and keeps the heading, and no random number is drawn. Not in the
+    /// paper, whose Fig. 7b has the robot "repeatedly colliding with the
+    /// wall until the robot aligns with the goal state"; a stand-in for the
+    /// turn that a collision gives a body simulated with physics. Allowed
+    /// `[0, 180]`.
+    pub bump_turn: f64,
 }
 
 /// What a network whose two action outputs are both low advocates on the
@@ -166,6 +174,7 @@ impl Default for RobotConfig {
             light_input: LightInput::BrightHigh,
             wall_contact: WallContact::Slide,
             low_low: LowLow::Nothing,
+            bump_turn: 0.0,
         }
     }
 }
@@ -257,6 +266,7 @@ impl RobotConfig {
             false,
             "[0, 45]",
         )?;
+        range("bump_turn", self.bump_turn, 0.0, 180.0, false, "[0, 180]")?;
         range(
             "light_intensity",
             self.light_intensity,
@@ -481,6 +491,10 @@ impl Robot {
         if bumped {
             self.bumps += 1;
             self.reverse();
+            if self.config.bump_turn > 0.0 {
+                let turn = self.config.bump_turn.to_radians() * (2.0 * rng.gen::<f64>() - 1.0);
+                self.pose.heading = wrap_heading(self.pose.heading + turn);
+            }
         }
         let done = self.in_goal(self.pose.x, self.pose.y);
         self.observe_noisy(rng, obs);

@@ -130,7 +130,8 @@ pub enum LowLow {
     Nothing,
     /// Forward, as (high, high): two codes of four drive straight on, as two
     /// codes of four mean "no movement" on mountain car. A spiking network
-    /// whose action neurons are silent then drives forward.
+    /// whose action neurons are not driven hard (both low) then drives
+    /// forward.
     Forward,
 }
 

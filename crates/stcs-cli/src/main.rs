@@ -298,19 +298,20 @@ fn run_cmd(a: RunArgs) -> Result<()> {
                 dir.display()
             );
         }
-        // An array task joins a directory that holds a run's config.toml,
-        // or only the temporary files of another task that is creating it
-        // right now. config.toml is looked for again after the scan: the
-        // other task may have written it, and started its repeat, since.
-        let joinable = a.repeat_index.is_some()
-            && (config_path.exists() || only_temp_files(&dir) || config_path.exists());
-        match (joinable, a.repeat_index) {
-            (true, _) => {}
-            (false, None) if is_empty_dir(&dir) => {}
-            _ => bail!(
+        // A whole run needs an empty directory. An array task joins one that
+        // holds a run's config.toml, or only the temporary files of another
+        // task that is creating it right now; config.toml is looked for
+        // again after the scan, since the other task may have written it,
+        // and started its repeat, in between.
+        let usable = match a.repeat_index {
+            None => is_empty_dir(&dir),
+            Some(_) => config_path.exists() || only_temp_files(&dir) || config_path.exists(),
+        };
+        if !usable {
+            bail!(
                 "output directory {} already exists (use `stcs resume` to continue a run)",
                 dir.display()
-            ),
+            );
         }
     }
     output::create_dir(&dir)?;

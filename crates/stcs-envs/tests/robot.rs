@@ -564,3 +564,33 @@ proptest! {
         }
     }
 }
+
+/// `ir_range` stretches the IR lookup table: a wall 7 cm ahead is out of
+/// range at the default 5 cm and reads `1 − 7/10` at 10 cm; a wall 3 cm
+/// ahead reads `1 − 3/5` and `1 − 3/10`. Out of range is refused.
+#[test]
+fn ir_range_sets_where_the_ir_sensors_stop_seeing() {
+    let front = |ir_range: f64, gap: f64| {
+        let mut robot = Robot::new(RobotConfig {
+            ir_range,
+            ..quiet().config().clone()
+        })
+        .unwrap();
+        // Facing the west wall: the front sensor sits 2.7 cm ahead of the
+        // centre, so the centre is `gap + 0.027` from the wall.
+        place(&mut robot, -1.0 + gap + 0.027, 0.0, PI)[1]
+    };
+    assert_eq!(front(0.05, 0.07), 0.0);
+    assert!((front(0.10, 0.07) - 0.3).abs() < 1e-9);
+    assert!((front(0.05, 0.03) - 0.4).abs() < 1e-9);
+    assert!((front(0.10, 0.03) - 0.7).abs() < 1e-9);
+    assert_eq!(RobotConfig::default().ir_range, 0.05);
+    for bad in [0.0, -0.1, 0.6, f64::NAN] {
+        let e = Robot::new(RobotConfig {
+            ir_range: bad,
+            ..RobotConfig::default()
+        })
+        .unwrap_err();
+        assert!(e.to_string().contains("ir_range"), "{e}");
+    }
+}

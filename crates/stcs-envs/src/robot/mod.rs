@@ -116,6 +116,11 @@ pub struct RobotConfig {
     /// turn that a collision gives a body simulated with physics. Allowed
     /// `[0, 180]`.
     pub bump_turn: f64,
+    /// Where the IR sensors' lookup table reaches 0, m: they read
+    /// `1023 (1 − d / ir_range)`, clamped. Default 0.05, the Khepera I of
+    /// Webots' `Khepera1.proto`. The paper names a "Khepera" without saying
+    /// which; a Khepera II's IR sees about 10 cm. Allowed `(0, 0.5]`.
+    pub ir_range: f64,
 }
 
 /// What a network whose two action outputs are both low advocates on the
@@ -176,6 +181,7 @@ impl Default for RobotConfig {
             wall_contact: WallContact::Slide,
             low_low: LowLow::Nothing,
             bump_turn: 0.0,
+            ir_range: sensors::IR_RANGE,
         }
     }
 }
@@ -210,6 +216,15 @@ pub enum RobotConfigError {
 }
 
 impl RobotConfig {
+    /// The sensors this config describes.
+    pub fn sensor_model(&self) -> sensors::SensorModel {
+        sensors::SensorModel {
+            intensity: self.light_intensity,
+            light: self.light_input,
+            ir_range: self.ir_range,
+        }
+    }
+
     /// Check every field against its allowed range.
     pub fn validate(&self) -> Result<(), RobotConfigError> {
         fn range(
@@ -268,6 +283,7 @@ impl RobotConfig {
             "[0, 45]",
         )?;
         range("bump_turn", self.bump_turn, 0.0, 180.0, false, "[0, 180]")?;
+        range("ir_range", self.ir_range, 0.0, 0.5, true, "(0, 0.5]")?;
         range(
             "light_intensity",
             self.light_intensity,
@@ -418,8 +434,7 @@ impl Robot {
         sensors::observe(
             &self.world,
             self.pose,
-            self.config.light_intensity,
-            self.config.light_input,
+            &self.config.sensor_model(),
             &SensorNoise::NONE,
             obs,
         );
@@ -575,14 +590,7 @@ impl Robot {
         for m in noise.light.iter_mut() {
             *m = 1.0 + c.light_noise * (2.0 * rng.gen::<f64>() - 1.0);
         }
-        sensors::observe(
-            &self.world,
-            self.pose,
-            c.light_intensity,
-            c.light_input,
-            &noise,
-            obs,
-        );
+        sensors::observe(&self.world, self.pose, &c.sensor_model(), &noise, obs);
     }
 
     /// Run the [`ScriptedController`] from `n` fixed-seed random starts and

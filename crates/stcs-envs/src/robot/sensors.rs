@@ -2,7 +2,9 @@
 //!
 //! - **IR** (docs/DEVIATIONS.md §5.3): one ray along the sensor's
 //!   axis against the walls and the box (white, reflection factor 1); lookup
-//!   table `[0 1023, 0.05 0]`, linear, clamped.
+//!   table `[0 1023, range 0]`, linear, clamped, with the range
+//!   [`IR_RANGE`] = 5 cm of `Khepera1.proto` unless the robot's config
+//!   sets another (`RobotConfig::ir_range`).
 //! - **Light**: Webots' `PointLight` irradiance `E = att·I·max(0, N·L)` with
 //!   realistic attenuation `att = 1/(4π d²)`, `N` the sensor's horizontal axis
 //!   and `L` the 3-D unit vector to the light; lookup table
@@ -63,7 +65,8 @@ pub const SENSOR_POSES: [SensorPose; 3] = [
 
 /// Height of the light sensors above the floor, m.
 pub const SENSOR_HEIGHT: f64 = 0.0144;
-/// IR range: the lookup table reaches 0 at this distance, m.
+/// IR range of `Khepera1.proto`: the lookup table reaches 0 at this
+/// distance, m (the default of `RobotConfig::ir_range`).
 pub const IR_RANGE: f64 = 0.05;
 /// IR reading at contact (lookup-table top).
 pub const IR_MAX: f64 = 1023.0;
@@ -84,12 +87,26 @@ pub fn sensor_frame(pose: Pose, s: &SensorPose) -> (f64, f64, f64, f64) {
     (x, y, dx, dy)
 }
 
-/// Noise-free IR reading (Webots units, `0..=1023`) of sensor `s` at `pose`.
+/// Noise-free IR reading (Webots units, `0..=1023`) of sensor `s` at
+/// `pose`, for a lookup table that falls linearly from 1023 at contact to 0
+/// at `range` m.
 #[inline]
-pub fn ir_value(world: &World, pose: Pose, s: &SensorPose) -> f64 {
+pub fn ir_value(world: &World, pose: Pose, s: &SensorPose, range: f64) -> f64 {
     let (x, y, dx, dy) = sensor_frame(pose, s);
-    let d = world.ray(x, y, dx, dy, IR_RANGE);
-    (IR_MAX * (1.0 - d / IR_RANGE)).clamp(0.0, IR_MAX)
+    let d = world.ray(x, y, dx, dy, range);
+    (IR_MAX * (1.0 - d / range)).clamp(0.0, IR_MAX)
+}
+
+/// What the sensors are: the light's intensity, how light readings become
+/// inputs, and the IR range.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorModel {
+    /// Light intensity, W.
+    pub intensity: f64,
+    /// How a light reading becomes an input.
+    pub light: LightInput,
+    /// Where the IR lookup table reaches 0, m.
+    pub ir_range: f64,
 }
 
 /// Irradiance (W/m²) at sensor `s` at `pose` from a point light of
@@ -131,22 +148,21 @@ impl SensorNoise {
 
 /// Write the observation `[ir_left, ir_front, ir_right, light_left,
 /// light_front, light_right]` at `pose` into `obs` (length 6): IR as
-/// `value/1023`, light as `light` says, with the Webots readings
+/// `value/1023`, light as `model.light` says, with the Webots readings
 /// multiplied by `noise` first. Noisy values can leave `[0, 1]` slightly; the
 /// engine clamps when scaling.
 #[inline]
 pub fn observe(
     world: &World,
     pose: Pose,
-    intensity: f64,
-    light: LightInput,
+    model: &SensorModel,
     noise: &SensorNoise,
     obs: &mut [f64],
 ) {
     for (i, s) in SENSOR_POSES.iter().enumerate() {
-        obs[i] = ir_value(world, pose, s) * noise.ir[i] / IR_MAX;
-        let ls = light_value(irradiance(pose, s, intensity)) * noise.light[i];
-        obs[3 + i] = match light {
+        obs[i] = ir_value(world, pose, s, model.ir_range) * noise.ir[i] / IR_MAX;
+        let ls = light_value(irradiance(pose, s, model.intensity)) * noise.light[i];
+        obs[3 + i] = match model.light {
             LightInput::BrightHigh => (LS_DARK - ls) / (LS_DARK - LS_BRIGHT),
             LightInput::DarkHigh => (ls - LS_BRIGHT) / (LS_DARK - LS_BRIGHT),
         };

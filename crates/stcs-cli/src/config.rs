@@ -616,8 +616,9 @@ mod tests {
                 want.push("engine.net.input_coding");
             }
             if let EnvConfig::Robot(env) = &literal.environment {
-                want.push("environment.low_low");
+                want.extend(["environment.bumper_half_width", "environment.low_low"]);
                 assert_eq!(env.low_low, stcs_envs::robot::LowLow::Nothing, "{name}");
+                assert_eq!(env.bumper_half_width, 45.0, "{name}");
             }
             assert_eq!(config_diff(&preset, &literal).unwrap(), want, "{name}");
             let e = &literal.engine;

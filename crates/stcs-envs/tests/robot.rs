@@ -5,7 +5,7 @@ use rand::Rng;
 use stcs::env::{scale_into, Environment};
 use stcs::net::Activation;
 use stcs::rng::rng_from_seed;
-use stcs_envs::robot::{LightInput, LowLow, Robot, RobotConfig, WallContact};
+use stcs_envs::robot::{LightInput, LowLow, Robot, RobotConfig, StartHeading, WallContact};
 use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
 
 const IR_LEFT: usize = 0;
@@ -593,4 +593,34 @@ fn ir_range_sets_where_the_ir_sensors_stop_seeing() {
         .unwrap_err();
         assert!(e.to_string().contains("ir_range"), "{e}");
     }
+}
+
+/// `start_heading = "light"` starts the robot facing the light from the
+/// same positions as `uniform`, and reads from a config file by name.
+#[test]
+fn start_heading_light_faces_the_light_from_the_same_starts() {
+    let start = |start_heading: StartHeading| {
+        let robot = Robot::new(RobotConfig {
+            start_heading,
+            ..RobotConfig::default()
+        })
+        .unwrap();
+        let mut rng = rng_from_seed(11);
+        let poses: Vec<_> = (0..50).map(|_| robot.sample_start(&mut rng)).collect();
+        (poses, rng.gen::<u64>())
+    };
+    let (uniform, after_u) = start(StartHeading::Uniform);
+    let (light, after_l) = start(StartHeading::Light);
+    assert_eq!(after_u, after_l, "the same draws");
+    let mut differ = 0;
+    for (u, l) in uniform.iter().zip(&light) {
+        assert_eq!((u.x, u.y), (l.x, l.y));
+        let want = (1.0 - l.y).atan2(1.0 - l.x);
+        assert!((l.heading - want).abs() < 1e-12, "{l:?}");
+        differ += usize::from((u.heading - l.heading).abs() > 1e-6);
+    }
+    assert!(differ > 40);
+    let c: RobotConfig = toml::from_str("start_heading = \"light\"").unwrap();
+    assert_eq!(c.start_heading, StartHeading::Light);
+    assert!(toml::from_str::<RobotConfig>("start_heading = \"north\"").is_err());
 }

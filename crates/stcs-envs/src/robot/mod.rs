@@ -121,6 +121,24 @@ pub struct RobotConfig {
     /// Webots' `Khepera1.proto`. The paper names a "Khepera" without saying
     /// which; a Khepera II's IR sees about 10 cm. Allowed `(0, 0.5]`.
     pub ir_range: f64,
+    /// Which way the robot faces at the start of a trial: `uniform`
+    /// (default, any heading) or `light` (towards the light). The paper
+    /// gives the start position's bounds only; see [`StartHeading`].
+    pub start_heading: StartHeading,
+}
+
+/// The robot's heading at the start of a trial.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartHeading {
+    /// Uniform in `[0, 2π)` (default).
+    #[default]
+    Uniform,
+    /// Towards the light's `(x, y)`, as a Webots supervisor that moves the
+    /// robot but keeps a world file's orientation towards the light would
+    /// start it. The uniform heading is still drawn (and discarded), so the
+    /// random stream is the same as with `uniform`.
+    Light,
 }
 
 /// What a network whose two action outputs are both low advocates on the
@@ -182,6 +200,7 @@ impl Default for RobotConfig {
             low_low: LowLow::Nothing,
             bump_turn: 0.0,
             ir_range: sensors::IR_RANGE,
+            start_heading: StartHeading::Uniform,
         }
     }
 }
@@ -442,7 +461,8 @@ impl Robot {
 
     /// Sample a random start pose (centre uniform in the start triangle of
     /// the arena shrunk by the body radius, clear of the box; heading uniform
-    /// in `[0, 2π)`) without changing the robot.
+    /// in `[0, 2π)`, or towards the light with [`StartHeading::Light`])
+    /// without changing the robot.
     pub fn sample_start<R: Rng + ?Sized>(&self, rng: &mut R) -> Pose {
         let lo = -world::ARENA_HALF + BODY_RADIUS;
         // Right triangle {x >= lo, y >= lo, x + y < s}: legs of length `leg`.
@@ -453,7 +473,14 @@ impl Robot {
                 (u, v) = (leg - u, leg - v);
             }
             let (x, y) = (lo + u, lo + v);
-            let heading = rng.gen::<f64>() * std::f64::consts::TAU;
+            let uniform = rng.gen::<f64>() * std::f64::consts::TAU;
+            let heading = match self.config.start_heading {
+                StartHeading::Uniform => uniform,
+                StartHeading::Light => {
+                    let [lx, ly, _] = world::LIGHT_POSITION;
+                    wrap_heading((ly - y).atan2(lx - x))
+                }
+            };
             // Validation keeps the box out of the start region, so this only
             // rejects the measure-zero boundary.
             if x + y < self.config.start_max_sum && self.is_free(x, y) {

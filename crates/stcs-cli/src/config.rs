@@ -619,6 +619,10 @@ mod tests {
                 want.extend(["environment.bumper_half_width", "environment.low_low"]);
                 assert_eq!(env.low_low, stcs_envs::robot::LowLow::Nothing, "{name}");
                 assert_eq!(env.bumper_half_width, 45.0, "{name}");
+                let EnvConfig::Robot(preset_env) = &preset.environment else {
+                    panic!("{name}: the preset is not the robot");
+                };
+                assert_eq!(preset_env.bumper_half_width, 15.0, "{name}");
             }
             assert_eq!(config_diff(&preset, &literal).unwrap(), want, "{name}");
             let e = &literal.engine;

@@ -9,7 +9,9 @@ use serde::{Deserialize, Serialize};
 /// What one trial produced, as the experiment loop needs it.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct TrialStats {
-    /// Match-set formations in the trial.
+    /// Match-set formations in the trial; a trial that ends without reaching
+    /// the goal counts the macro-step limit (`max_macro_steps`), whatever
+    /// ended it.
     pub macro_steps: u64,
     /// Environment steps in the trial.
     pub agent_steps: u64,
@@ -50,8 +52,16 @@ impl<N: Network, E: Environment> Engine for Tcs<N, E> {
 
     fn run_trial(&mut self, mode: TrialMode) -> Result<TrialStats, TcsError> {
         let r = self.trial(mode, false)?;
+        // Under the default timer a failed trial has formed the limit's
+        // macro steps already; under `t_drop_timer = "action"` it may end on
+        // the agent-step budget after fewer, and is charged the same.
+        let macro_steps = if r.reached_goal {
+            r.macro_steps
+        } else {
+            r.macro_steps.max(self.params().max_macro_steps)
+        };
         Ok(TrialStats {
-            macro_steps: r.macro_steps as u64,
+            macro_steps: macro_steps as u64,
             agent_steps: r.agent_steps as u64,
             action_switches: r.action_switches as u64,
             covering_failures: r.covering_failures as u64,

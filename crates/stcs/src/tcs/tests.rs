@@ -613,6 +613,10 @@ fn the_t_drop_timer_counts_the_macro_step_or_one_action() {
         (r.reached_goal, r.macro_steps, r.agent_steps),
         (false, 1, 12)
     );
+    // The metrics count that failure as the macro-step limit, as a failure
+    // under the default timer, not as the one macro step it formed.
+    let stats = crate::experiment::Engine::run_trial(&mut t, TrialMode::Exploit).unwrap();
+    assert_eq!((stats.macro_steps, stats.agent_steps), (4, 12));
 }
 
 #[test]

@@ -13,6 +13,12 @@ import stcs
 
 CFG = {"repeats": 2, "trials": 2000, "metrics_interval": 25}
 
+# Python installs this SIGINT handler at startup unless SIGINT is ignored,
+# as it is in a job that a non-interactive shell starts in the background
+# (`bash -c '... &'`, nohup, some CI runners). Each child script installs it
+# itself, so that these tests do not depend on how the suite was launched.
+HANDLER = "import signal; signal.signal(signal.SIGINT, signal.default_int_handler)\n"
+
 
 def rows(path):
     with open(path) as f:
@@ -24,7 +30,7 @@ def rows(path):
 
 def test_sigint_stops_run_and_resume_continues(tmp_path):
     out = tmp_path / "run"
-    script = textwrap.dedent(
+    script = HANDLER + textwrap.dedent(
         f"""
         import stcs
         try:
@@ -54,7 +60,7 @@ def test_sigint_stops_run_and_resume_continues(tmp_path):
 
 
 def test_sigint_stops_engine_run_between_trials():
-    script = textwrap.dedent(
+    script = HANDLER + textwrap.dedent(
         """
         import os, signal, threading, stcs
         e = stcs.Engine(stcs.config("smoke", trials=100000, metrics_interval=25))

@@ -230,12 +230,13 @@ fn run_portable<const H: usize, const Z: bool>(
 mod avx2 {
     use super::{Lif, Spiking, LANES, MAX_INPUTS, OUTPUTS};
     use std::arch::x86_64::{
-        __m256d, __m256i, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd, _mm256_castpd_si256,
-        _mm256_cmp_pd, _mm256_extract_epi64, _mm256_max_pd, _mm256_mul_pd, _mm256_permute2f128_pd,
-        _mm256_set1_pd, _mm256_set_pd, _mm256_setzero_pd, _mm256_setzero_si256, _mm256_sub_epi64,
-        _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _CMP_GT_OQ,
+        __m128d, __m256d, __m256i, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd,
+        _mm256_castpd_si256, _mm256_cmp_pd, _mm256_extract_epi64, _mm256_max_pd, _mm256_mul_pd,
+        _mm256_set1_pd, _mm256_set_m128d, _mm256_set_pd, _mm256_setzero_pd, _mm256_setzero_si256,
+        _mm256_sub_epi64, _mm256_sub_pd, _mm256_unpackhi_pd, _mm256_unpacklo_pd, _mm_set_pd,
+        _CMP_GT_OQ,
     };
-    use std::mem::MaybeUninit;
+    use std::mem::{offset_of, MaybeUninit};
 
     /// The four lanes of `v` as integers.
     #[target_feature(enable = "avx2")]
@@ -263,29 +264,11 @@ mod avx2 {
         _mm256_set_pd(x[3], x[2], x[1], x[0])
     }
 
-    /// `s[k..k + 4]` as one register (no closures here: a closure does
-    /// not take on the enclosing function's target features, and an
-    /// intrinsic in it becomes a function call).
+    /// `s[k..k + 2]` as one 128-bit register.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn four<const N: usize>(s: &[f64; N], k: usize) -> __m256d {
-        _mm256_set_pd(s[k + 3], s[k + 2], s[k + 1], s[k])
-    }
-
-    /// A 4 x 4 transpose: lane `l` of output `k` is lane `k` of input `l`.
-    #[target_feature(enable = "avx2")]
-    #[inline]
-    fn transpose(r: [__m256d; 4]) -> [__m256d; 4] {
-        let t0 = _mm256_unpacklo_pd(r[0], r[1]);
-        let t1 = _mm256_unpackhi_pd(r[0], r[1]);
-        let t2 = _mm256_unpacklo_pd(r[2], r[3]);
-        let t3 = _mm256_unpackhi_pd(r[2], r[3]);
-        [
-            _mm256_permute2f128_pd::<0x20>(t0, t2),
-            _mm256_permute2f128_pd::<0x20>(t1, t3),
-            _mm256_permute2f128_pd::<0x31>(t0, t2),
-            _mm256_permute2f128_pd::<0x31>(t1, t3),
-        ]
+    fn pair(s: &[f64], k: usize) -> __m128d {
+        _mm_set_pd(s[k + 1], s[k])
     }
 
     /// `M` rows of `N` registers, each written (by [`gather`], or with
@@ -317,65 +300,115 @@ mod avx2 {
     }
 
     /// Element `k` of each network's `src` into lane `l` of `dst[k]`, for
-    /// all `N` elements (in place: for large layers a returned array is a
-    /// copy). Every element of `dst` is written. With `CANONICAL` (for
-    /// weights) each is written as `x + 0.0`: `-0.0` becomes `+0.0`,
+    /// every `k < dst.len()` (in place: for large layers a returned array
+    /// is a copy). Every element of `dst` is written. With `CANONICAL`
+    /// (for weights) each is written as `x + 0.0`: `-0.0` becomes `+0.0`,
     /// nothing else changes.
+    ///
+    /// `Caller` is any type of the caller's own, so that each caller gets
+    /// a copy, which the compiler then inlines (a `target_feature`
+    /// function cannot be `inline(always)`); shared, the copy was called.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn gather<const N: usize, const CANONICAL: bool>(
-        dst: &mut [MaybeUninit<__m256d>; N],
+    fn gather<Caller, const CANONICAL: bool>(
+        dst: &mut [MaybeUninit<__m256d>],
         src: [&[f64]; LANES],
     ) {
         let zero = _mm256_setzero_pd();
+        let n = dst.len();
         let [s0, s1, s2, s3] = src;
-        let s: [&[f64; N]; LANES] = [
-            s0[..N].try_into().expect("N elements"),
-            s1[..N].try_into().expect("N elements"),
-            s2[..N].try_into().expect("N elements"),
-            s3[..N].try_into().expect("N elements"),
-        ];
+        let s = [&s0[..n], &s1[..n], &s2[..n], &s3[..n]];
+        // Two elements of each network at a time: `a` holds networks 0
+        // and 2, `b` networks 1 and 3, and the unpacks interleave them.
+        // (Four at a time with a 4 x 4 transpose took more instructions:
+        // the compiler splits an unaligned 256-bit load into 128-bit
+        // halves and blends, docs/PERFORMANCE.md, follow-up 12.)
         let mut k = 0;
-        while k + 4 <= N {
-            let t = transpose([four(s[0], k), four(s[1], k), four(s[2], k), four(s[3], k)]);
-            for (d, t) in dst[k..k + 4].iter_mut().zip(t) {
+        while k + 2 <= n {
+            let a = _mm256_set_m128d(pair(s[2], k), pair(s[0], k));
+            let b = _mm256_set_m128d(pair(s[3], k), pair(s[1], k));
+            for (d, t) in dst[k..k + 2]
+                .iter_mut()
+                .zip([_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b)])
+            {
                 d.write(if CANONICAL { _mm256_add_pd(t, zero) } else { t });
             }
-            k += 4;
+            k += 2;
         }
-        while k < N {
+        if k < n {
             let t = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
             dst[k].write(if CANONICAL { _mm256_add_pd(t, zero) } else { t });
-            k += 1;
         }
     }
 
     /// The reverse of [`gather`]: lane `l` of `src[k]` into element `k`
-    /// of network `l`'s `dst`.
+    /// of network `l`'s `dst`, for every `k < src.len()`. `Caller` as
+    /// for [`gather`].
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn scatter<const N: usize>(src: &[__m256d; N], dst: [&mut [f64]; LANES]) {
+    fn scatter<Caller>(src: &[__m256d], dst: [&mut [f64]; LANES]) {
+        let n = src.len();
         let [d0, d1, d2, d3] = dst;
-        let d: [&mut [f64; N]; LANES] = [
-            (&mut d0[..N]).try_into().expect("N elements"),
-            (&mut d1[..N]).try_into().expect("N elements"),
-            (&mut d2[..N]).try_into().expect("N elements"),
-            (&mut d3[..N]).try_into().expect("N elements"),
-        ];
-        let [d0, d1, d2, d3] = d;
+        let (d0, d1, d2, d3) = (&mut d0[..n], &mut d1[..n], &mut d2[..n], &mut d3[..n]);
+        // The reverse of `gather`'s unpacks: `a` holds two elements of
+        // networks 0 and 2, `b` of networks 1 and 3.
         let mut k = 0;
-        while k + 4 <= N {
-            let rows = transpose([src[k], src[k + 1], src[k + 2], src[k + 3]]);
-            d0[k..k + 4].copy_from_slice(&lanes(rows[0]));
-            d1[k..k + 4].copy_from_slice(&lanes(rows[1]));
-            d2[k..k + 4].copy_from_slice(&lanes(rows[2]));
-            d3[k..k + 4].copy_from_slice(&lanes(rows[3]));
-            k += 4;
+        while k + 2 <= n {
+            let [a0, a1, a2, a3] = lanes(_mm256_unpacklo_pd(src[k], src[k + 1]));
+            let [b0, b1, b2, b3] = lanes(_mm256_unpackhi_pd(src[k], src[k + 1]));
+            d0[k..k + 2].copy_from_slice(&[a0, a1]);
+            d1[k..k + 2].copy_from_slice(&[b0, b1]);
+            d2[k..k + 2].copy_from_slice(&[a2, a3]);
+            d3[k..k + 2].copy_from_slice(&[b2, b3]);
+            k += 2;
         }
-        while k < N {
+        if k < n {
             let x = lanes(src[k]);
             (d0[k], d1[k], d2[k], d3[k]) = (x[0], x[1], x[2], x[3]);
-            k += 1;
+        }
+    }
+
+    /// A batch of two-input networks with `H` hidden neurons, one register
+    /// per element of their buffers and in the buffers' order (`Layout`):
+    /// lane `l` of each holds network `l`'s. Moving the buffers in and out
+    /// is then one run of [`gather`] and one of [`scatter`] per network,
+    /// instead of one per part, most of which are shorter than a register
+    /// pair (docs/PERFORMANCE.md, follow-up 12).
+    #[repr(C)]
+    struct Whole<const H: usize> {
+        w_in: [[__m256d; H]; 2],
+        w_rec: [[__m256d; H]; H],
+        w_out: [[__m256d; H]; OUTPUTS],
+        m_in: [__m256d; 2],
+        m_hidden: [__m256d; H],
+        m_out: [__m256d; OUTPUTS],
+        s_prev: [__m256d; H],
+    }
+
+    impl<const H: usize> Whole<H> {
+        /// Registers in all.
+        const LEN: usize = size_of::<Self>() / size_of::<__m256d>();
+        /// Where the state (`m_in`) starts: the weights come before it.
+        const STATE: usize = offset_of!(Self, m_in) / size_of::<__m256d>();
+
+        /// The registers of an unwritten batch, in order.
+        fn unwritten(w: &mut MaybeUninit<Self>) -> &mut [MaybeUninit<__m256d>] {
+            // SAFETY: `Whole` is `repr(C)` and made only of arrays of
+            // `__m256d`, so it is `LEN` registers in a row with no padding,
+            // and `MaybeUninit<__m256d>` has the layout of `__m256d`.
+            #[allow(unsafe_code)]
+            unsafe {
+                std::slice::from_raw_parts_mut(w.as_mut_ptr().cast(), Self::LEN)
+            }
+        }
+
+        /// The registers of the batch, in order.
+        fn registers(&self) -> &[__m256d] {
+            // SAFETY: as in `unwritten`.
+            #[allow(unsafe_code)]
+            unsafe {
+                std::slice::from_raw_parts((self as *const Self).cast(), Self::LEN)
+            }
         }
     }
 
@@ -479,6 +512,162 @@ mod avx2 {
         }
     }
 
+    /// A batch's weights in registers: input, recurrent and output.
+    type Weights<'a, const H: usize, const CAP: usize> = (
+        &'a [[__m256d; H]; CAP],
+        &'a [[__m256d; H]; H],
+        &'a [[__m256d; H]; OUTPUTS],
+    );
+
+    /// The network steps of a batch whose weights and state are in
+    /// registers: the output spike counts, and whether the last step's
+    /// hidden spikes are in `spikes` (else in `prev`; the two take turns,
+    /// as for large layers a copy per step would cost more than the step).
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn simulate<const H: usize, const CAP: usize>(
+        l: LifLanes,
+        input: &[f64],
+        steps: usize,
+        currents: bool,
+        w: Weights<'_, H, CAP>,
+        m_in: &mut [__m256d; CAP],
+        m_hidden: &mut [__m256d; H],
+        m_out: &mut [__m256d; OUTPUTS],
+        prev: &mut [__m256d; H],
+        spikes: &mut [__m256d; H],
+    ) -> ([__m256i; OUTPUTS], bool) {
+        let (w_in, w_rec, w_out) = w;
+        let n_in = input.len();
+        let zero = l.zero;
+        let mut drive = [zero; CAP];
+        for (d, &x) in drive.iter_mut().zip(input) {
+            *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
+        }
+        // Input currents: `0.0 + w x` summed over the inputs in order, as
+        // `Spiking::run_fixed` sums them. The weights made `+0.0` from
+        // `-0.0` change only the sign of a zero product, which a sum that
+        // starts at `+0.0` never shows.
+        let mut hidden_drive = [zero; H];
+        if currents {
+            for (i, w) in w_in[..n_in].iter().enumerate() {
+                let x = _mm256_set1_pd(input[i]);
+                for (d, w) in hidden_drive.iter_mut().zip(w) {
+                    *d = _mm256_add_pd(*d, _mm256_mul_pd(*w, x));
+                }
+            }
+        }
+        let mut net = Step {
+            l,
+            n_in,
+            drive: &drive,
+            hidden_drive: currents.then_some(&hidden_drive),
+            w_in,
+            w_rec,
+            w_out,
+            m_in,
+            m_hidden,
+            m_out,
+            counts: [_mm256_setzero_si256(); OUTPUTS],
+            current: [zero; H],
+        };
+        let mut left = steps;
+        while left >= 2 {
+            net.step(prev, spikes);
+            net.step(spikes, prev);
+            left -= 2;
+        }
+        if left == 1 {
+            net.step(prev, spikes);
+        }
+        (net.counts, left == 1)
+    }
+
+    /// Each lane's output spike counts.
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn counts_of(counts: [__m256i; OUTPUTS]) -> [[u64; OUTPUTS]; LANES] {
+        let mut out = [[0; OUTPUTS]; LANES];
+        for (o, c) in counts.into_iter().enumerate() {
+            for (lane, n) in out.iter_mut().zip(lanes_u64(c)) {
+                lane[o] = n;
+            }
+        }
+        out
+    }
+
+    /// [`run`] for two inputs: the batch as one [`Whole`].
+    #[target_feature(enable = "avx2")]
+    #[inline]
+    fn run_whole<const H: usize>(
+        nets: [&mut Spiking; LANES],
+        input: &[f64],
+        l: LifLanes,
+        steps: usize,
+        currents: bool,
+    ) -> [[u64; OUTPUTS]; LANES] {
+        let (len, state) = (Whole::<H>::LEN, Whole::<H>::STATE);
+        debug_assert_eq!((len, state), (H * H + 7 * H + 5, H * H + 5 * H));
+        let [n0, n1, n2, n3] = nets;
+        let bufs = [
+            &mut n0.buf[..len],
+            &mut n1.buf[..len],
+            &mut n2.buf[..len],
+            &mut n3.buf[..len],
+        ];
+        let mut batch = MaybeUninit::<Whole<H>>::uninit();
+        let regs = Whole::unwritten(&mut batch);
+        let (weights, states) = regs.split_at_mut(state);
+        let [b0, b1, b2, b3] = bufs;
+        gather::<Whole<H>, true>(
+            weights,
+            [&b0[..state], &b1[..state], &b2[..state], &b3[..state]],
+        );
+        gather::<Whole<H>, false>(
+            states,
+            [&b0[state..], &b1[state..], &b2[state..], &b3[state..]],
+        );
+        // SAFETY: the two gathers wrote every register of the batch.
+        #[allow(unsafe_code)]
+        let batch = unsafe { batch.assume_init_mut() };
+        let Whole {
+            w_in,
+            w_rec,
+            w_out,
+            m_in,
+            m_hidden,
+            m_out,
+            s_prev,
+        } = batch;
+        let mut spikes = [l.zero; H];
+        let (counts, last_in_spikes) = simulate(
+            l,
+            input,
+            steps,
+            currents,
+            (w_in, w_rec, w_out),
+            m_in,
+            m_hidden,
+            m_out,
+            s_prev,
+            &mut spikes,
+        );
+        if last_in_spikes {
+            *s_prev = spikes;
+        }
+        scatter::<Whole<H>>(
+            &batch.registers()[state..],
+            [
+                &mut b0[state..],
+                &mut b1[state..],
+                &mut b2[state..],
+                &mut b3[state..],
+            ],
+        );
+        counts_of(counts)
+    }
+
     /// See [`super::run`]: every lane adds the same terms in the same
     /// order. One change is exact: the weights are made `+0.0` where they
     /// are `-0.0` (`w + 0.0`), and each sum starts from its first term
@@ -502,13 +691,6 @@ mod avx2 {
         debug_assert!(n_in == input.len() && n_in <= CAP && CAP <= MAX_INPUTS);
         // As `activate` asserts: every network takes this input.
         assert!(nets.iter().all(|n| n.n_in == n_in), "input length");
-        let [n0, n1, n2, n3] = nets;
-        let mut p = [
-            n0.parts_for(n_in, H),
-            n1.parts_for(n_in, H),
-            n2.parts_for(n_in, H),
-            n3.parts_for(n_in, H),
-        ];
         let l = LifLanes {
             a: _mm256_set1_pd(lif.a),
             b: _mm256_set1_pd(lif.b),
@@ -516,6 +698,16 @@ mod avx2 {
             threshold: _mm256_set1_pd(lif.threshold),
             zero: _mm256_setzero_pd(),
         };
+        if NI == 2 {
+            return run_whole::<H>(nets, input, l, steps, currents);
+        }
+        let [n0, n1, n2, n3] = nets;
+        let mut p = [
+            n0.parts_for(n_in, H),
+            n1.parts_for(n_in, H),
+            n2.parts_for(n_in, H),
+            n3.parts_for(n_in, H),
+        ];
         let zero = l.zero;
         macro_rules! parts {
             ($part:ident) => {
@@ -551,7 +743,7 @@ mod avx2 {
         let mut w_in = unwritten::<H, CAP>();
         let mut m_in = [zero; CAP];
         for i in 0..n_in {
-            gather::<H, true>(&mut w_in[i], rows!(w_in, i, H));
+            gather::<[(); H], true>(&mut w_in[i], rows!(w_in, i, H));
             m_in[i] = pack([p[0].m_in[i], p[1].m_in[i], p[2].m_in[i], p[3].m_in[i]]);
         }
         for w in &mut w_in[n_in..] {
@@ -559,17 +751,17 @@ mod avx2 {
         }
         let mut w_rec = unwritten::<H, H>();
         for (j, w) in w_rec.iter_mut().enumerate() {
-            gather::<H, true>(w, rows!(w_rec, j, H));
+            gather::<[(); H], true>(w, rows!(w_rec, j, H));
         }
         let mut w_out = unwritten::<H, OUTPUTS>();
         for (o, w) in w_out.iter_mut().enumerate() {
-            gather::<H, true>(w, rows!(w_out, o, H));
+            gather::<[(); H], true>(w, rows!(w_out, o, H));
         }
         let mut states = unwritten::<H, 2>();
-        gather::<H, false>(&mut states[0], parts!(m_hidden));
-        gather::<H, false>(&mut states[1], parts!(s_prev));
+        gather::<[(); H], false>(&mut states[0], parts!(m_hidden));
+        gather::<[(); H], false>(&mut states[1], parts!(s_prev));
         let mut outputs = unwritten::<OUTPUTS, 1>();
-        gather::<OUTPUTS, false>(&mut outputs[0], parts!(m_out));
+        gather::<[[(); H]; 2], false>(&mut outputs[0], parts!(m_out));
         // SAFETY: every register of these was written just above: rows
         // `..n_in` of `w_in` and all the others by `gather`, rows `n_in..`
         // of `w_in` by `fill`.
@@ -583,70 +775,31 @@ mod avx2 {
                 written(&mut outputs),
             )
         };
-        let mut drive = [zero; CAP];
-        for (d, &x) in drive.iter_mut().zip(input) {
-            *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
-        }
-        // Input currents: `0.0 + w x` summed over the inputs in order, as
-        // `Spiking::run_fixed` sums them. The weights made `+0.0` from
-        // `-0.0` change only the sign of a zero product, which a sum that
-        // starts at `+0.0` never shows.
-        let mut hidden_drive = [zero; H];
-        if currents {
-            for (i, w) in w_in[..n_in].iter().enumerate() {
-                let x = _mm256_set1_pd(input[i]);
-                for (d, w) in hidden_drive.iter_mut().zip(w) {
-                    *d = _mm256_add_pd(*d, _mm256_mul_pd(*w, x));
-                }
-            }
-        }
-        let mut net = Step {
-            l,
-            n_in,
-            drive: &drive,
-            hidden_drive: currents.then_some(&hidden_drive),
-            w_in,
-            w_rec,
-            w_out,
-            m_in: &mut m_in,
-            m_hidden: &mut *m_hidden,
-            m_out: &mut *m_out,
-            counts: [_mm256_setzero_si256(); OUTPUTS],
-            current: [zero; H],
-        };
-        // Two spike buffers in turn (for large layers, a copy per step
-        // would cost more than the step).
         let mut spikes = [zero; H];
-        let mut left = steps;
-        while left >= 2 {
-            net.step(prev, &mut spikes);
-            net.step(&spikes, prev);
-            left -= 2;
-        }
+        let (counts, last_in_spikes) = simulate(
+            l,
+            input,
+            steps,
+            currents,
+            (w_in, w_rec, w_out),
+            &mut m_in,
+            m_hidden,
+            m_out,
+            prev,
+            &mut spikes,
+        );
         // The last step's spikes (without a copy into `prev`).
-        let last = if left == 1 {
-            net.step(prev, &mut spikes);
-            &spikes
-        } else {
-            &*prev
-        };
-        let counts = net.counts;
+        let last = if last_in_spikes { &spikes } else { &*prev };
         for (i, m) in m_in[..n_in].iter().enumerate() {
             let x = lanes(*m);
             for (q, x) in p.iter_mut().zip(x) {
                 q.m_in[i] = x;
             }
         }
-        scatter(m_hidden, parts_mut!(m_hidden));
-        scatter(last, parts_mut!(s_prev));
-        scatter(m_out, parts_mut!(m_out));
-        let mut out = [[0; OUTPUTS]; LANES];
-        for (o, c) in counts.into_iter().enumerate() {
-            for (lane, n) in out.iter_mut().zip(lanes_u64(c)) {
-                lane[o] = n;
-            }
-        }
-        out
+        scatter::<[(); H]>(m_hidden, parts_mut!(m_hidden));
+        scatter::<[(); H]>(last, parts_mut!(s_prev));
+        scatter::<[[(); H]; 2]>(m_out, parts_mut!(m_out));
+        counts_of(counts)
     }
 }
 

@@ -368,6 +368,12 @@ mod avx2 {
         }
     }
 
+    /// The largest hidden layer that [`run`] moves as one [`Whole`]; larger
+    /// ones move part by part. Measured with `cpu_time`: with 12 to 16
+    /// hidden neurons \[M\] took 418-423 us with every size as one block
+    /// and 360-366 us with this bound (docs/PERFORMANCE.md, follow-up 12).
+    const WHOLE_MAX_H: usize = 13;
+
     /// A batch of two-input networks with `H` hidden neurons, one register
     /// per element of their buffers and in the buffers' order (`Layout`):
     /// lane `l` of each holds network `l`'s. Moving the buffers in and out
@@ -698,7 +704,7 @@ mod avx2 {
             threshold: _mm256_set1_pd(lif.threshold),
             zero: _mm256_setzero_pd(),
         };
-        if NI == 2 {
+        if NI == 2 && H <= WHOLE_MAX_H {
             return run_whole::<H>(nets, input, l, steps, currents);
         }
         let [n0, n1, n2, n3] = nets;

@@ -614,7 +614,10 @@ mod avx2 {
         currents: bool,
     ) -> [[u64; OUTPUTS]; LANES] {
         let (len, state) = (Whole::<H>::LEN, Whole::<H>::STATE);
-        debug_assert_eq!((len, state), (H * H + 7 * H + 5, H * H + 5 * H));
+        // `Layout` for 2 inputs and 3 outputs: the state starts after
+        // 2H + H^2 + 3H weights and holds 2 + H + 3 + H values.
+        const { assert!(OUTPUTS == 3) };
+        const { assert!(Whole::<H>::LEN == H * H + 7 * H + 5 && Whole::<H>::STATE == H * H + 5 * H) };
         let [n0, n1, n2, n3] = nets;
         let bufs = [
             &mut n0.buf[..len],

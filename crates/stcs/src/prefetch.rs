@@ -16,13 +16,16 @@
 const AHEAD: usize = 16;
 
 /// The fewest items a slice (the population) should hold for a loop over
-/// it, or over a set of its members, to prefetch ([`with_prefetch`]).
-/// Below it the population fits the second-level cache (a spiking
-/// classifier and its buffer take 0.6–1.3 KB), and the hints only cost
-/// instructions: \[M\] at N = 1000 was 5–10 % slower with them
-/// (docs/PERFORMANCE.md, follow-up 9). It counts macroclassifiers, the
-/// length of the population's vector, not N.
-pub(crate) const MIN_ITEMS: usize = 2048;
+/// it, or over a set of its members, to prefetch ([`with_prefetch`]). It
+/// counts macroclassifiers, the length of the population's vector, not N.
+/// Below it the hints only cost instructions and queue slots: \[M\] at
+/// N = 1000 was 5–10 % slower with them (docs/PERFORMANCE.md, follow-up
+/// 9), and so were the presets' grid populations of 4000–5000
+/// macroclassifiers, where a resumed Spiking TCS run took 5–8 % and an MLP
+/// TCS run 10–13 % longer with them; on the \[M\] bench with 5–9 hidden
+/// neurons they start to pay between 5000 and 6000 networks (follow-up
+/// 12). Full populations of 12000 to 20000 gain (follow-up 9).
+pub(crate) const MIN_ITEMS: usize = 6144;
 
 /// `$body` with the constant `$P` set to whether a loop over a
 /// population of `$len` items should prefetch (at least [`MIN_ITEMS`]):

@@ -238,7 +238,7 @@ impl Network for Mlp {
 
     /// One at a time, as the default does, asking the CPU for each
     /// network's weights some networks ahead of their use in a population
-    /// of 2048 or more (a hint, which changes no result).
+    /// of `prefetch::MIN_ITEMS` or more (a hint, which changes no result).
     fn activate_all<T>(
         items: &mut [T],
         input: &[f64],

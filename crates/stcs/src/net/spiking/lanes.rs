@@ -376,10 +376,10 @@ mod avx2 {
 
     /// A batch of two-input networks with `H` hidden neurons, one register
     /// per element of their buffers and in the buffers' order (`Layout`):
-    /// lane `l` of each holds network `l`'s. Moving the buffers in and out
-    /// is then one run of [`gather`] and one of [`scatter`] per network,
-    /// instead of one per part, most of which are shorter than a register
-    /// pair (docs/PERFORMANCE.md, follow-up 12).
+    /// lane `l` of each holds network `l`'s. Moving the buffers in is then
+    /// two runs of [`gather`] (the weights, the state) and moving the state
+    /// out one of [`scatter`], instead of one per part, most of which are
+    /// shorter than a register pair (docs/PERFORMANCE.md, follow-up 12).
     #[repr(C)]
     struct Whole<const H: usize> {
         w_in: [[__m256d; H]; 2],

@@ -59,12 +59,21 @@ mod lanes;
 /// - `w_out` (`n_out * h`, `n_out` = [`OUTPUTS`] for the paper's
 ///   networks): hidden->output weights, one row of `h` per output, the
 ///   presynaptic sign applied.
-/// - the state: `m_in` (`n_in`), `m_hidden` (`h`) and `m_out` (`n_out`)
-///   membrane potentials, then `s_prev` (`h`), the previous network step's
-///   hidden spikes as masks stored in the `f64`'s bits (all ones = spiked).
+/// - the state: `m_hidden` (`h`) and `m_out` (`n_out`) membrane
+///   potentials, `s_prev` (`h`), the previous network step's hidden spikes
+///   as masks stored in the `f64`'s bits (all ones = spiked), and last the
+///   input neurons' potentials `m_in` (`n_in`), which input currents
+///   (`InputCoding::Currents`) leave alone: there the lane kernels move
+///   the state in and out without them, in one run.
 /// - scratch of the general path (`2 * h`, only if `h > MAX_FIXED` or
 ///   `n_out != OUTPUTS`): the hidden neurons' input currents and this
 ///   step's hidden spikes.
+///
+/// Every weight is stored as `w + 0.0`: `+0.0` in place of `-0.0`, nothing
+/// else changed. Each current is a sum from `+0.0`, which a zero term of
+/// either sign leaves as it is, so this changes no result; and the lane
+/// kernels can then start a sum from its first term instead of from
+/// `+0.0`, which would differ only for a first term of `-0.0`.
 #[derive(Clone, Copy)]
 struct Layout {
     n_in: usize,
@@ -79,22 +88,22 @@ impl Layout {
     fn w_out(self) -> usize {
         self.w_rec() + self.h * self.h
     }
-    /// Start of the state (`m_in`).
+    /// Start of the state (`m_hidden`).
     fn state(self) -> usize {
         self.w_out() + self.n_out * self.h
     }
-    fn m_hidden(self) -> usize {
-        self.state() + self.n_in
-    }
     fn m_out(self) -> usize {
-        self.m_hidden() + self.h
+        self.state() + self.h
     }
     fn s_prev(self) -> usize {
         self.m_out() + self.n_out
     }
+    fn m_in(self) -> usize {
+        self.s_prev() + self.h
+    }
     /// End of the state.
     fn scratch(self) -> usize {
-        self.s_prev() + self.h
+        self.m_in() + self.n_in
     }
     /// Whether activations take `Spiking::run_general`, whose scratch is
     /// in the buffer.
@@ -162,9 +171,9 @@ fn gate(w: f64, spike: u64) -> f64 {
     f64::from_bits(w.to_bits() & spike)
 }
 
-/// The outputs' spike counts as output bits.
-fn activation(counts: [u64; OUTPUTS], params: &NetParams) -> Activation {
-    let high = params.high_spikes as u64;
+/// The outputs' spike counts as output bits: an output is high with at
+/// least `high` spikes (`NetParams::high_spikes`).
+fn activation(counts: [u64; OUTPUTS], high: u64) -> Activation {
     Activation {
         out1: counts[0] >= high,
         out2: counts[1] >= high,
@@ -214,8 +223,8 @@ impl Spiking {
     pub fn potentials(&self) -> (&[f64], &[f64], &[f64]) {
         let l = self.layout();
         (
-            &self.buf[l.state()..l.m_hidden()],
-            &self.buf[l.m_hidden()..l.m_out()],
+            &self.buf[l.m_in()..l.scratch()],
+            &self.buf[l.state()..l.m_out()],
             &self.buf[l.m_out()..l.s_prev()],
         )
     }
@@ -258,10 +267,10 @@ impl Spiking {
         let (weights, state) = self.buf.split_at_mut(l.state());
         let (w_in, weights) = weights.split_at(l.w_rec());
         let (w_rec, w_out) = weights.split_at(l.h * l.h);
-        let (m_in, state) = state.split_at_mut(l.n_in);
         let (m_hidden, state) = state.split_at_mut(l.h);
         let (m_out, state) = state.split_at_mut(l.n_out);
-        let (s_prev, scratch) = state.split_at_mut(l.h);
+        let (s_prev, state) = state.split_at_mut(l.h);
+        let (m_in, scratch) = state.split_at_mut(l.n_in);
         Parts {
             w_in,
             w_rec,
@@ -415,7 +424,8 @@ impl Spiking {
         let h = genome.hidden();
         let n_out = genome.outputs();
         let layout = Layout { n_in, h, n_out };
-        let w = |s: &Option<f64>| s.unwrap_or(0.0);
+        // `+ 0.0`: see `Layout` on the sign of zero weights.
+        let w = |s: &Option<f64>| s.unwrap_or(0.0) + 0.0;
         let mut buf = Vec::with_capacity(layout.len());
         for i in 0..n_in {
             buf.extend((0..h).map(|j| w(&genome.input_hidden()[j * n_in + i])));
@@ -427,7 +437,7 @@ impl Spiking {
                 buf.extend(
                     row.iter()
                         .zip(genome.neurons())
-                        .map(|(s, k)| k.sign() * w(s)),
+                        .map(|(s, k)| k.sign() * w(s) + 0.0),
                 );
             }
         }
@@ -446,7 +456,7 @@ impl Spiking {
     #[cfg(test)]
     fn prev_masks(&self) -> Vec<u64> {
         let l = self.layout();
-        self.buf[l.s_prev()..l.scratch()]
+        self.buf[l.s_prev()..l.m_in()]
             .iter()
             .map(|m| m.to_bits())
             .collect()
@@ -480,7 +490,7 @@ impl Network for Spiking {
             let c = self.run_general(input, lif, steps, coding);
             [c[0], c[1], c[2]]
         });
-        activation(counts, params)
+        activation(counts, params.high_spikes as u64)
     }
 
     /// Networks with the same hidden layer size (up to 16 neurons) and the
@@ -584,7 +594,7 @@ impl Spiking {
             t.input_spikes.push(spikes_in);
             let l = net.layout();
             t.hidden_spikes.push(
-                net.buf[l.s_prev()..l.scratch()]
+                net.buf[l.s_prev()..l.m_in()]
                     .iter()
                     .map(|m| m.to_bits() != 0)
                     .collect(),

@@ -121,6 +121,7 @@ fn queue_and_run<T, const PREFETCH: bool>(
     let zero_c = lif.c.to_bits() == 0;
     let steps = params.network_steps;
     let currents = params.input_coding == InputCoding::Currents;
+    let high = params.high_spikes as u64;
     let mut queues = [[0usize; LANES]; MAX_HIDDEN];
     let mut lens = [0usize; MAX_HIDDEN];
     // Each network's sizes and buffer address, then its buffer, are asked
@@ -166,7 +167,7 @@ fn queue_and_run<T, const PREFETCH: bool>(
             run_h::<false>(isa, h, nets, input, lif, steps, currents)
         };
         for (item, c) in batch.into_iter().zip(counts) {
-            done(item, activation(c, params));
+            done(item, activation(c, high));
         }
     }
     for (queue, len) in queues.iter().zip(lens) {
@@ -301,20 +302,14 @@ mod avx2 {
 
     /// Element `k` of each network's `src` into lane `l` of `dst[k]`, for
     /// every `k < dst.len()` (in place: for large layers a returned array
-    /// is a copy). Every element of `dst` is written. With `CANONICAL`
-    /// (for weights) each is written as `x + 0.0`: `-0.0` becomes `+0.0`,
-    /// nothing else changes.
+    /// is a copy). Every element of `dst` is written.
     ///
     /// `Caller` is any type of the caller's own, so that each caller gets
     /// a copy, which the compiler then inlines (a `target_feature`
     /// function cannot be `inline(always)`); shared, the copy was called.
     #[target_feature(enable = "avx2")]
     #[inline]
-    fn gather<Caller, const CANONICAL: bool>(
-        dst: &mut [MaybeUninit<__m256d>],
-        src: [&[f64]; LANES],
-    ) {
-        let zero = _mm256_setzero_pd();
+    fn gather<Caller>(dst: &mut [MaybeUninit<__m256d>], src: [&[f64]; LANES]) {
         let n = dst.len();
         let [s0, s1, s2, s3] = src;
         let s = [&s0[..n], &s1[..n], &s2[..n], &s3[..n]];
@@ -331,13 +326,12 @@ mod avx2 {
                 .iter_mut()
                 .zip([_mm256_unpacklo_pd(a, b), _mm256_unpackhi_pd(a, b)])
             {
-                d.write(if CANONICAL { _mm256_add_pd(t, zero) } else { t });
+                d.write(t);
             }
             k += 2;
         }
         if k < n {
-            let t = pack([s[0][k], s[1][k], s[2][k], s[3][k]]);
-            dst[k].write(if CANONICAL { _mm256_add_pd(t, zero) } else { t });
+            dst[k].write(pack([s[0][k], s[1][k], s[2][k], s[3][k]]));
         }
     }
 
@@ -377,25 +371,31 @@ mod avx2 {
     /// A batch of two-input networks with `H` hidden neurons, one register
     /// per element of their buffers and in the buffers' order (`Layout`):
     /// lane `l` of each holds network `l`'s. Moving the buffers in is then
-    /// two runs of [`gather`] (the weights, the state) and moving the state
-    /// out one of [`scatter`], instead of one per part, most of which are
-    /// shorter than a register pair (docs/PERFORMANCE.md, follow-up 12).
+    /// one run of [`gather`] and moving the state out one of [`scatter`],
+    /// instead of one per part, most of which are shorter than a register
+    /// pair (docs/PERFORMANCE.md, follow-up 12). The input neurons'
+    /// potentials come last: with input currents, which leave them alone,
+    /// both runs stop short of them; with input neurons they move in and
+    /// out as a run of their own.
     #[repr(C)]
     struct Whole<const H: usize> {
         w_in: [[__m256d; H]; 2],
         w_rec: [[__m256d; H]; H],
         w_out: [[__m256d; H]; OUTPUTS],
-        m_in: [__m256d; 2],
         m_hidden: [__m256d; H],
         m_out: [__m256d; OUTPUTS],
         s_prev: [__m256d; H],
+        m_in: [__m256d; 2],
     }
 
     impl<const H: usize> Whole<H> {
         /// Registers in all.
         const LEN: usize = size_of::<Self>() / size_of::<__m256d>();
-        /// Where the state (`m_in`) starts: the weights come before it.
-        const STATE: usize = offset_of!(Self, m_in) / size_of::<__m256d>();
+        /// Where the state (`m_hidden`) starts: the weights come before it.
+        const STATE: usize = offset_of!(Self, m_hidden) / size_of::<__m256d>();
+        /// Where the input neurons' potentials start: the state ends with
+        /// them.
+        const M_IN: usize = offset_of!(Self, m_in) / size_of::<__m256d>();
 
         /// The registers of an unwritten batch, in order.
         fn unwritten(w: &mut MaybeUninit<Self>) -> &mut [MaybeUninit<__m256d>] {
@@ -552,9 +552,7 @@ mod avx2 {
             *d = _mm256_add_pd(_mm256_set1_pd(x), l.a);
         }
         // Input currents: `0.0 + w x` summed over the inputs in order, as
-        // `Spiking::run_fixed` sums them. The weights made `+0.0` from
-        // `-0.0` change only the sign of a zero product, which a sum that
-        // starts at `+0.0` never shows.
+        // `Spiking::run_fixed` sums them.
         let mut hidden_drive = [zero; H];
         if currents {
             for (i, w) in w_in[..n_in].iter().enumerate() {
@@ -615,11 +613,18 @@ mod avx2 {
     ) -> [[u64; OUTPUTS]; LANES] {
         let (len, state) = (Whole::<H>::LEN, Whole::<H>::STATE);
         // `Layout` for 2 inputs and 3 outputs: the state starts after
-        // 2H + H^2 + 3H weights and holds 2 + H + 3 + H values.
+        // 2H + H^2 + 3H weights and holds H + 3 + H + 2 values, `m_in` last.
         const { assert!(OUTPUTS == 3) };
-        const { assert!(Whole::<H>::LEN == H * H + 7 * H + 5 && Whole::<H>::STATE == H * H + 5 * H) };
+        const {
+            assert!(
+                Whole::<H>::LEN == H * H + 7 * H + 5
+                    && Whole::<H>::STATE == H * H + 5 * H
+                    && Whole::<H>::M_IN == Whole::<H>::LEN - 2
+            )
+        };
+        let m = Whole::<H>::M_IN;
         let [n0, n1, n2, n3] = nets;
-        let bufs = [
+        let [b0, b1, b2, b3] = [
             &mut n0.buf[..len],
             &mut n1.buf[..len],
             &mut n2.buf[..len],
@@ -627,27 +632,25 @@ mod avx2 {
         ];
         let mut batch = MaybeUninit::<Whole<H>>::uninit();
         let regs = Whole::unwritten(&mut batch);
-        let (weights, states) = regs.split_at_mut(state);
-        let [b0, b1, b2, b3] = bufs;
-        gather::<Whole<H>, true>(
-            weights,
-            [&b0[..state], &b1[..state], &b2[..state], &b3[..state]],
-        );
-        gather::<Whole<H>, false>(
-            states,
-            [&b0[state..], &b1[state..], &b2[state..], &b3[state..]],
-        );
-        // SAFETY: the two gathers wrote every register of the batch.
+        let (most, m_in) = regs.split_at_mut(m);
+        gather::<Whole<H>>(most, [&b0[..m], &b1[..m], &b2[..m], &b3[..m]]);
+        // With input currents `m_in` is left alone: neither moved in nor out.
+        if currents {
+            m_in.fill(MaybeUninit::new(l.zero));
+        } else {
+            gather::<[Whole<H>; 2]>(m_in, [&b0[m..], &b1[m..], &b2[m..], &b3[m..]]);
+        }
+        // SAFETY: the gathers (or the fill) wrote every register of the batch.
         #[allow(unsafe_code)]
         let batch = unsafe { batch.assume_init_mut() };
         let Whole {
             w_in,
             w_rec,
             w_out,
-            m_in,
             m_hidden,
             m_out,
             s_prev,
+            m_in,
         } = batch;
         let mut spikes = [l.zero; H];
         let (counts, last_in_spikes) = simulate(
@@ -665,24 +668,29 @@ mod avx2 {
         if last_in_spikes {
             *s_prev = spikes;
         }
+        let regs = batch.registers();
         scatter::<Whole<H>>(
-            &batch.registers()[state..],
+            &regs[state..m],
             [
-                &mut b0[state..],
-                &mut b1[state..],
-                &mut b2[state..],
-                &mut b3[state..],
+                &mut b0[state..m],
+                &mut b1[state..m],
+                &mut b2[state..m],
+                &mut b3[state..m],
             ],
         );
+        if !currents {
+            scatter::<[Whole<H>; 2]>(
+                &regs[m..],
+                [&mut b0[m..], &mut b1[m..], &mut b2[m..], &mut b3[m..]],
+            );
+        }
         counts_of(counts)
     }
 
     /// See [`super::run`]: every lane adds the same terms in the same
-    /// order. One change is exact: the weights are made `+0.0` where they
-    /// are `-0.0` (`w + 0.0`), and each sum starts from its first term
-    /// instead of from `+0.0`. A sum that starts at `+0.0` is never `-0.0`,
-    /// so a `-0.0` term never changes it, and `+0.0 + t` is `t` for every
-    /// `t` but `-0.0`.
+    /// order. One change is exact: each sum starts from its first term
+    /// instead of from `+0.0`. `+0.0 + t` is `t` for every `t` but `-0.0`,
+    /// and no weight is `-0.0` (`Layout`), so no term is.
     ///
     /// `NI` is the number of inputs if it is known at compile time, else
     /// 0 (then it is `input.len()`); `CAP` is the length of the input
@@ -752,7 +760,7 @@ mod avx2 {
         let mut w_in = unwritten::<H, CAP>();
         let mut m_in = [zero; CAP];
         for i in 0..n_in {
-            gather::<[(); H], true>(&mut w_in[i], rows!(w_in, i, H));
+            gather::<[(); H]>(&mut w_in[i], rows!(w_in, i, H));
             m_in[i] = pack([p[0].m_in[i], p[1].m_in[i], p[2].m_in[i], p[3].m_in[i]]);
         }
         for w in &mut w_in[n_in..] {
@@ -760,17 +768,17 @@ mod avx2 {
         }
         let mut w_rec = unwritten::<H, H>();
         for (j, w) in w_rec.iter_mut().enumerate() {
-            gather::<[(); H], true>(w, rows!(w_rec, j, H));
+            gather::<[(); H]>(w, rows!(w_rec, j, H));
         }
         let mut w_out = unwritten::<H, OUTPUTS>();
         for (o, w) in w_out.iter_mut().enumerate() {
-            gather::<[(); H], true>(w, rows!(w_out, o, H));
+            gather::<[(); H]>(w, rows!(w_out, o, H));
         }
         let mut states = unwritten::<H, 2>();
-        gather::<[(); H], false>(&mut states[0], parts!(m_hidden));
-        gather::<[(); H], false>(&mut states[1], parts!(s_prev));
+        gather::<[(); H]>(&mut states[0], parts!(m_hidden));
+        gather::<[(); H]>(&mut states[1], parts!(s_prev));
         let mut outputs = unwritten::<OUTPUTS, 1>();
-        gather::<[[(); H]; 2], false>(&mut outputs[0], parts!(m_out));
+        gather::<[[(); H]; 2]>(&mut outputs[0], parts!(m_out));
         // SAFETY: every register of these was written just above: rows
         // `..n_in` of `w_in` and all the others by `gather`, rows `n_in..`
         // of `w_in` by `fill`.

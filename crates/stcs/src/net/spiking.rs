@@ -128,6 +128,30 @@ struct Parts<'a> {
     scratch: &'a mut [f64],
 }
 
+impl<'a> Parts<'a> {
+    /// `buf` split as `l` lays it out (a buffer at least `l.len()` long).
+    #[inline(always)]
+    fn of(buf: &'a mut [f64], l: Layout) -> Self {
+        let (weights, state) = buf.split_at_mut(l.state());
+        let (w_in, weights) = weights.split_at(l.w_rec());
+        let (w_rec, w_out) = weights.split_at(l.h * l.h);
+        let (m_hidden, state) = state.split_at_mut(l.h);
+        let (m_out, state) = state.split_at_mut(l.n_out);
+        let (s_prev, state) = state.split_at_mut(l.h);
+        let (m_in, scratch) = state.split_at_mut(l.n_in);
+        Parts {
+            w_in,
+            w_rec,
+            w_out,
+            m_in,
+            m_hidden,
+            m_out,
+            s_prev,
+            scratch,
+        }
+    }
+}
+
 /// LIF constants of one activation.
 #[derive(Clone, Copy)]
 struct Lif {
@@ -263,24 +287,7 @@ impl Spiking {
     #[inline(always)]
     fn split(&mut self, n_in: usize, h: usize, n_out: usize) -> Parts<'_> {
         debug_assert_eq!((n_in, h, n_out), (self.n_in, self.h, self.n_out));
-        let l = Layout { n_in, h, n_out };
-        let (weights, state) = self.buf.split_at_mut(l.state());
-        let (w_in, weights) = weights.split_at(l.w_rec());
-        let (w_rec, w_out) = weights.split_at(l.h * l.h);
-        let (m_hidden, state) = state.split_at_mut(l.h);
-        let (m_out, state) = state.split_at_mut(l.n_out);
-        let (s_prev, state) = state.split_at_mut(l.h);
-        let (m_in, scratch) = state.split_at_mut(l.n_in);
-        Parts {
-            w_in,
-            w_rec,
-            w_out,
-            m_in,
-            m_hidden,
-            m_out,
-            s_prev,
-            scratch,
-        }
+        Parts::of(&mut self.buf, Layout { n_in, h, n_out })
     }
 
     /// `steps` network steps for a hidden layer of exactly `H` neurons:

@@ -28,7 +28,7 @@
 //! rearrangement in `avx2` is exact, see there), so their results are bit
 //! for bit the same; a unit test checks it.
 
-use super::{activation, gate, Lif, Spiking, OUTPUTS};
+use super::{activation, gate, Layout, Lif, Parts, Spiking, OUTPUTS};
 use crate::net::{Activation, InputCoding, NetParams, Network};
 use crate::prefetch::{prefetch, prefetch_ref, with_prefetch, Ahead, Stage};
 
@@ -117,10 +117,13 @@ fn queue_and_run<T, const PREFETCH: bool>(
         which.for_each(|i| one(&mut items[i], &mut done));
         return;
     }
-    let lif = Lif::new(params);
-    let zero_c = lif.c.to_bits() == 0;
-    let steps = params.network_steps;
-    let currents = params.input_coding == InputCoding::Currents;
+    let kernel = Kernel {
+        isa,
+        input,
+        lif: Lif::new(params),
+        steps: params.network_steps,
+        currents: params.input_coding == InputCoding::Currents,
+    };
     let high = params.high_spikes as u64;
     let mut queues = [[0usize; LANES]; MAX_HIDDEN];
     let mut lens = [0usize; MAX_HIDDEN];
@@ -142,7 +145,7 @@ fn queue_and_run<T, const PREFETCH: bool>(
             n.reset();
         }
         let h = n.h;
-        if h == 0 || h > MAX_HIDDEN || n.n_out != OUTPUTS {
+        if h == 0 || h > MAX_HIDDEN || n.n_out != OUTPUTS || n.n_in != input.len() {
             one(&mut items[i], &mut done);
             continue;
         }
@@ -160,12 +163,7 @@ fn queue_and_run<T, const PREFETCH: bool>(
                 .for_each(|&i| one(&mut items[i], &mut done));
             continue;
         };
-        let nets = batch.each_mut().map(|item| net(item));
-        let counts = if zero_c {
-            run_h::<true>(isa, h, nets, input, lif, steps, currents)
-        } else {
-            run_h::<false>(isa, h, nets, input, lif, steps, currents)
-        };
+        let counts = kernel.run(h, batch.each_mut().map(|item| &mut *net(item).buf));
         for (item, c) in batch.into_iter().zip(counts) {
             done(item, activation(c, high));
         }
@@ -177,12 +175,45 @@ fn queue_and_run<T, const PREFETCH: bool>(
     }
 }
 
+/// What every batch of one call runs with.
+#[derive(Clone, Copy)]
+struct Kernel<'a> {
+    isa: Isa,
+    input: &'a [f64],
+    lif: Lif,
+    steps: usize,
+    currents: bool,
+}
+
+impl Kernel<'_> {
+    /// The output spike counts of the networks of `bufs`, which have `h`
+    /// hidden neurons (1 to [`MAX_HIDDEN`]).
+    fn run(self, h: usize, bufs: Bufs<'_>) -> [[u64; OUTPUTS]; LANES] {
+        let Kernel {
+            isa,
+            input,
+            lif,
+            steps,
+            currents,
+        } = self;
+        if lif.c.to_bits() == 0 {
+            run_h::<true>(isa, h, bufs, input, lif, steps, currents)
+        } else {
+            run_h::<false>(isa, h, bufs, input, lif, steps, currents)
+        }
+    }
+}
+
+/// The buffers of a batch's networks, each laid out (`Layout`) for the
+/// input's length, the batch's hidden layer size and [`OUTPUTS`].
+type Bufs<'a> = [&'a mut [f64]; LANES];
+
 /// [`run`] for a hidden layer of `h` neurons, 1 to [`MAX_HIDDEN`],
 /// compiled for `isa`.
 fn run_h<const Z: bool>(
     isa: Isa,
     h: usize,
-    nets: [&mut Spiking; LANES],
+    nets: Bufs<'_>,
     input: &[f64],
     lif: Lif,
     steps: usize,
@@ -208,7 +239,7 @@ fn run_h<const Z: bool>(
 /// [`run`] for the target's baseline instruction set.
 #[inline(never)]
 fn run_portable<const H: usize, const Z: bool>(
-    nets: [&mut Spiking; LANES],
+    nets: Bufs<'_>,
     input: &[f64],
     lif: Lif,
     steps: usize,
@@ -229,7 +260,7 @@ fn run_portable<const H: usize, const Z: bool>(
 /// buffers are transposed four elements at a time.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
-    use super::{Lif, Spiking, LANES, MAX_INPUTS, OUTPUTS};
+    use super::{Bufs, Layout, Lif, Parts, LANES, MAX_INPUTS, OUTPUTS};
     use std::arch::x86_64::{
         __m128d, __m256d, __m256i, _mm256_add_pd, _mm256_and_pd, _mm256_blendv_pd,
         _mm256_castpd_si256, _mm256_cmp_pd, _mm256_extract_epi64, _mm256_max_pd, _mm256_mul_pd,
@@ -605,7 +636,7 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     #[inline]
     fn run_whole<const H: usize>(
-        nets: [&mut Spiking; LANES],
+        nets: Bufs<'_>,
         input: &[f64],
         l: LifLanes,
         steps: usize,
@@ -625,10 +656,10 @@ mod avx2 {
         let m = Whole::<H>::M_IN;
         let [n0, n1, n2, n3] = nets;
         let [b0, b1, b2, b3] = [
-            &mut n0.buf[..len],
-            &mut n1.buf[..len],
-            &mut n2.buf[..len],
-            &mut n3.buf[..len],
+            &mut n0[..len],
+            &mut n1[..len],
+            &mut n2[..len],
+            &mut n3[..len],
         ];
         let mut batch = MaybeUninit::<Whole<H>>::uninit();
         let regs = Whole::unwritten(&mut batch);
@@ -698,7 +729,7 @@ mod avx2 {
     #[target_feature(enable = "avx2")]
     #[inline(never)]
     pub(super) fn run<const H: usize, const NI: usize, const CAP: usize>(
-        nets: [&mut Spiking; LANES],
+        nets: Bufs<'_>,
         input: &[f64],
         lif: Lif,
         steps: usize,
@@ -706,8 +737,6 @@ mod avx2 {
     ) -> [[u64; OUTPUTS]; LANES] {
         let n_in = if NI > 0 { NI } else { input.len() };
         debug_assert!(n_in == input.len() && n_in <= CAP && CAP <= MAX_INPUTS);
-        // As `activate` asserts: every network takes this input.
-        assert!(nets.iter().all(|n| n.n_in == n_in), "input length");
         let l = LifLanes {
             a: _mm256_set1_pd(lif.a),
             b: _mm256_set1_pd(lif.b),
@@ -718,13 +747,12 @@ mod avx2 {
         if NI == 2 && H <= WHOLE_MAX_H {
             return run_whole::<H>(nets, input, l, steps, currents);
         }
-        let [n0, n1, n2, n3] = nets;
-        let mut p = [
-            n0.parts_for(n_in, H),
-            n1.parts_for(n_in, H),
-            n2.parts_for(n_in, H),
-            n3.parts_for(n_in, H),
-        ];
+        let layout = Layout {
+            n_in,
+            h: H,
+            n_out: OUTPUTS,
+        };
+        let mut p = nets.map(|b| Parts::of(b, layout));
         let zero = l.zero;
         macro_rules! parts {
             ($part:ident) => {
@@ -876,7 +904,7 @@ fn add_gated(acc: &mut Lane, w: &Lane, s: &Mask) {
 /// [`run_portable`]; the AVX2 copy is module `avx2`.
 #[inline(always)]
 fn run<const H: usize, const ZERO_C: bool>(
-    mut nets: [&mut Spiking; LANES],
+    mut nets: Bufs<'_>,
     input: &[f64],
     lif: Lif,
     steps: usize,
@@ -891,9 +919,13 @@ fn run<const H: usize, const ZERO_C: bool>(
     let mut m_hidden = [[0.0; LANES]; H];
     let mut prev = [[0u64; LANES]; H];
     let mut m_out = [[0.0; LANES]; OUTPUTS];
+    let layout = Layout {
+        n_in,
+        h: H,
+        n_out: OUTPUTS,
+    };
     for (l, n) in nets.iter_mut().enumerate() {
-        debug_assert_eq!((n.h, n.n_in), (H, n_in));
-        let p = n.parts_with(H);
+        let p = Parts::of(n, layout);
         for (i, row) in p.w_in.chunks_exact(H).enumerate() {
             for j in 0..H {
                 w_in[i][j][l] = row[j];
@@ -961,7 +993,7 @@ fn run<const H: usize, const ZERO_C: bool>(
     }
     let mut out = [[0; OUTPUTS]; LANES];
     for (l, n) in nets.iter_mut().enumerate() {
-        let p = n.parts_with(H);
+        let p = Parts::of(n, layout);
         for (m, lanes) in p.m_in.iter_mut().zip(&m_in) {
             *m = lanes[l];
         }

@@ -12,10 +12,12 @@
 //! order (inputs ascending, then hidden neurons ascending, from `+0.0`), and
 //! updates each neuron with [`Lif::step_lanes`], which gives the same bits
 //! as the scalar `Lif::step`; so each network's outputs and new state are
-//! bit for bit those of [`Network::activate`]. The networks left in a queue
-//! that never filled, those with more than [`MAX_HIDDEN`] hidden neurons,
-//! tasks with more than [`MAX_INPUTS`] inputs, and a threshold or reset
-//! value of `-0.0` take `activate` itself. Without persistent state
+//! bit for bit those of [`Network::activate`]. Two or three networks left
+//! in a queue that never filled run as a batch whose other lanes idle
+//! ([`part`]). A network left alone in its queue, those with more than
+//! [`MAX_HIDDEN`] hidden neurons, tasks with more than [`MAX_INPUTS`]
+//! inputs, and a threshold or reset value of `-0.0` take `activate`
+//! itself. Without persistent state
 //! (`NetParams::persist_state`) every network is reset before it is
 //! queued, as `activate` resets it.
 //!
@@ -168,11 +170,76 @@ fn queue_and_run<T, const PREFETCH: bool>(
             done(item, activation(c, high));
         }
     }
-    for (queue, len) in queues.iter().zip(lens) {
-        queue[..len]
-            .iter()
-            .for_each(|&i| one(&mut items[i], &mut done));
+    // What is left: fewer than `LANES` networks of each size. Two or three
+    // run as a batch whose other lanes idle; one takes `activate`.
+    for (q, (queue, &len)) in queues.iter().zip(&lens).enumerate() {
+        let ran = match queue[..len] {
+            [a, b] => part(items, [a, b], q + 1, kernel, high, &net, &mut done),
+            [a, b, c] => part(items, [a, b, c], q + 1, kernel, high, &net, &mut done),
+            _ => false,
+        };
+        if !ran {
+            queue[..len]
+                .iter()
+                .for_each(|&i| one(&mut items[i], &mut done));
+        }
     }
+}
+
+/// Idle lanes' buffers for one hidden layer size, and the layout's length
+/// they are zeros for.
+type Idle = (Vec<f64>, usize);
+
+thread_local! {
+    /// The buffers of idle lanes ([`part`]), by hidden layer size: zeros
+    /// for the layout they were made for (made again if the number of
+    /// inputs changes), so their weights are zero. The kernel writes only
+    /// their state, which no result reads.
+    static IDLE: std::cell::RefCell<[Idle; MAX_HIDDEN]> =
+        const { std::cell::RefCell::new([const { (Vec::new(), 0) }; MAX_HIDDEN]) };
+}
+
+/// The `N` networks of `which` (fewer than [`LANES`], with `h` hidden
+/// neurons each) run as one batch, the other lanes idle; `false` (and
+/// nothing run) if an index repeats. The lanes of a batch never mix, so
+/// each network's outputs and state are those of `activate`.
+fn part<T, const N: usize>(
+    items: &mut [T],
+    which: [usize; N],
+    h: usize,
+    kernel: Kernel<'_>,
+    high: u64,
+    net: &impl Fn(&mut T) -> &mut Spiking,
+    done: &mut impl FnMut(&mut T, Activation),
+) -> bool {
+    let Ok(mut batch) = items.get_disjoint_mut(which) else {
+        return false;
+    };
+    let len = Layout {
+        n_in: kernel.input.len(),
+        h,
+        n_out: OUTPUTS,
+    }
+    .len();
+    IDLE.with_borrow_mut(|idle| {
+        let (idle, made_for) = &mut idle[h - 1];
+        if *made_for != len {
+            idle.clear();
+            idle.resize((LANES - 1) * len, 0.0);
+            *made_for = len;
+        }
+        let mut idle = idle.chunks_exact_mut(len);
+        let mut real = batch.iter_mut();
+        let bufs: Bufs<'_> = std::array::from_fn(|_| match real.next() {
+            Some(item) => &mut *net(item).buf,
+            None => idle.next().expect("enough idle lanes"),
+        });
+        let counts = kernel.run(h, bufs);
+        for (item, c) in batch.into_iter().zip(counts) {
+            done(item, activation(c, high));
+        }
+    });
+    true
 }
 
 /// What every batch of one call runs with.
@@ -1187,6 +1254,73 @@ mod tests {
                     .collect();
                 assert_eq!(got[k], want, "net {k}");
                 assert_eq!(state_bits(n), state_bits(a), "net {k} state");
+            }
+        }
+    }
+
+    /// Sets that leave two or three networks of a size, as \[A\]'s do, run
+    /// them in batches with idle lanes: every network's outputs and state
+    /// agree bit for bit with `activate` one at a time, after every call,
+    /// across input lengths (the idle lanes' buffers are made again for
+    /// each) and with a repeated index.
+    #[test]
+    fn part_batches_match_one_at_a_time() {
+        let mut rng = rng_from_seed(0x1d1e);
+        let codings = [InputCoding::Neurons, InputCoding::Currents];
+        for (n_in, input_coding) in [2, 0, 1, 3, 8, 2]
+            .into_iter()
+            .flat_map(|n| codings.map(|c| (n, c)))
+        {
+            for (steps, c) in [(5, 0.0), (4, 0.2), (1, 0.0)] {
+                let p = NetParams {
+                    network_steps: steps,
+                    high_spikes: steps.min(3),
+                    lif_c: c,
+                    input_coding,
+                    ..NetParams::default()
+                };
+                let mut nets: Vec<Spiking> = [1, 1, 1, 3, 3, 6, 6, 6, 16, 16, 2, 9]
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &hidden)| {
+                        let init = InitSpec {
+                            hidden,
+                            connection_prob: [1.0, 0.6, 0.3][k % 3],
+                        };
+                        Spiking::random(n_in, &init, &p, &mut rng)
+                    })
+                    .collect();
+                let mut alone = nets.clone();
+                let sets: [&[usize]; 4] = [
+                    &[0, 1, 3, 4, 10],
+                    &[5, 6, 7, 8, 9, 2, 11],
+                    &[7, 5, 7],
+                    &[2, 0, 1, 6, 5, 9, 8],
+                ];
+                for call in 0..12 {
+                    let set = sets[call % sets.len()];
+                    let x = test_input(&mut rng, n_in, call % 4 == 3);
+                    let mut got: Vec<Vec<Activation>> = vec![Vec::new(); nets.len()];
+                    let mut tagged: Vec<(usize, &mut Spiking)> =
+                        nets.iter_mut().enumerate().collect();
+                    Spiking::activate_set(
+                        &mut tagged,
+                        set,
+                        &x,
+                        &p,
+                        |t| &mut *t.1,
+                        |t, a| got[t.0].push(a),
+                    );
+                    for (k, (n, a)) in nets.iter().zip(&mut alone).enumerate() {
+                        let want: Vec<Activation> = set
+                            .iter()
+                            .filter(|&&i| i == k)
+                            .map(|_| a.activate(&x, &p))
+                            .collect();
+                        assert_eq!(got[k], want, "net {k}, n_in {n_in}, call {call}");
+                        assert_eq!(state_bits(n), state_bits(a), "net {k} state, call {call}");
+                    }
+                }
             }
         }
     }

@@ -1236,25 +1236,39 @@ mod tests {
         ];
         for call in 0..6 {
             let x = test_input(&mut rng, 2, call % 3 == 2);
-            let mut got: Vec<Vec<Activation>> = vec![Vec::new(); nets.len()];
-            let mut tagged: Vec<(usize, &mut Spiking)> = nets.iter_mut().enumerate().collect();
-            Spiking::activate_set(
-                &mut tagged,
-                &set,
-                &x,
-                &p,
-                |t| &mut *t.1,
-                |t, a| got[t.0].push(a),
-            );
-            for (k, (n, a)) in nets.iter().zip(&mut alone).enumerate() {
-                let want: Vec<Activation> = set
-                    .iter()
-                    .filter(|&&i| i == k)
-                    .map(|_| a.activate(&x, &p))
-                    .collect();
-                assert_eq!(got[k], want, "net {k}");
-                assert_eq!(state_bits(n), state_bits(a), "net {k} state");
-            }
+            set_matches_alone(&mut nets, &mut alone, &set, &x, &p, "");
+        }
+    }
+
+    /// `activate_set` of `set` on `nets`, and `activate` once per
+    /// occurrence on the same networks in `alone`: every network's outputs
+    /// and state agree bit for bit (`context` is for the failure message).
+    fn set_matches_alone(
+        nets: &mut [Spiking],
+        alone: &mut [Spiking],
+        set: &[usize],
+        x: &[f64],
+        p: &NetParams,
+        context: &str,
+    ) {
+        let mut got: Vec<Vec<Activation>> = vec![Vec::new(); nets.len()];
+        let mut tagged: Vec<(usize, &mut Spiking)> = nets.iter_mut().enumerate().collect();
+        Spiking::activate_set(
+            &mut tagged,
+            set,
+            x,
+            p,
+            |t| &mut *t.1,
+            |t, a| got[t.0].push(a),
+        );
+        for (k, (n, a)) in nets.iter().zip(alone).enumerate() {
+            let want: Vec<Activation> = set
+                .iter()
+                .filter(|&&i| i == k)
+                .map(|_| a.activate(x, p))
+                .collect();
+            assert_eq!(got[k], want, "net {k}{context}");
+            assert_eq!(state_bits(n), state_bits(a), "net {k} state{context}");
         }
     }
 
@@ -1300,26 +1314,8 @@ mod tests {
                 for call in 0..12 {
                     let set = sets[call % sets.len()];
                     let x = test_input(&mut rng, n_in, call % 4 == 3);
-                    let mut got: Vec<Vec<Activation>> = vec![Vec::new(); nets.len()];
-                    let mut tagged: Vec<(usize, &mut Spiking)> =
-                        nets.iter_mut().enumerate().collect();
-                    Spiking::activate_set(
-                        &mut tagged,
-                        set,
-                        &x,
-                        &p,
-                        |t| &mut *t.1,
-                        |t, a| got[t.0].push(a),
-                    );
-                    for (k, (n, a)) in nets.iter().zip(&mut alone).enumerate() {
-                        let want: Vec<Activation> = set
-                            .iter()
-                            .filter(|&&i| i == k)
-                            .map(|_| a.activate(&x, &p))
-                            .collect();
-                        assert_eq!(got[k], want, "net {k}, n_in {n_in}, call {call}");
-                        assert_eq!(state_bits(n), state_bits(a), "net {k} state, call {call}");
-                    }
+                    let context = format!(", n_in {n_in}, {input_coding:?}, call {call}");
+                    set_matches_alone(&mut nets, &mut alone, set, &x, &p, &context);
                 }
             }
         }
